@@ -1,0 +1,51 @@
+# Every tests/**/test_*.cpp is one GoogleTest executable. Its ctest label comes from a line
+#   // nrlab-test-labels: unit statistical
+# near the top of the file (default: unit). Labels: unit, statistical, integration, slow;
+# the README's test command runs everything except `slow`.
+include(GoogleTest)
+
+file(GLOB_RECURSE NRLAB_TEST_HARNESS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/testing/*.cpp)
+add_library(nrlab_testing STATIC ${NRLAB_TEST_HARNESS})
+target_include_directories(nrlab_testing PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(nrlab_testing PUBLIC nrlab_core GTest::gtest GTest::gmock PRIVATE nrlab_warnings)
+target_compile_definitions(nrlab_testing PUBLIC
+  NRLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  NRLAB_BINARY_DIR="${CMAKE_BINARY_DIR}")
+
+file(GLOB_RECURSE NRLAB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src IN LISTS NRLAB_TEST_SOURCES)
+  file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
+  get_filename_component(rel_dir ${rel} DIRECTORY)
+  get_filename_component(stem ${rel} NAME_WE)
+  # tests/core/base/test_config.cpp -> core_base_test_config
+  string(REPLACE "/" "_" prefix "${rel_dir}")
+  set(target "${prefix}_${stem}")
+  if(prefix STREQUAL "")
+    set(target "${stem}")
+  endif()
+  # Which library the test needs follows from its folder (neural tests link LibTorch).
+  string(REGEX MATCH "^[a-z]+" top "${rel_dir}")
+  set(libs nrlab_testing)
+  if(top STREQUAL "neural")
+    list(APPEND libs nrlab_neural)
+  elseif(top STREQUAL "datasets")
+    list(APPEND libs nrlab_datasets)
+  elseif(top STREQUAL "classical")
+    list(APPEND libs nrlab_classical)
+  elseif(top STREQUAL "scripts")
+    list(APPEND libs nrlab_cli)
+  endif()
+  file(STRINGS ${src} label_line REGEX "^// nrlab-test-labels:" LIMIT_COUNT 1)
+  set(labels unit)
+  if(label_line)
+    string(REGEX REPLACE "^// nrlab-test-labels:[ ]*" "" labels "${label_line}")
+    string(REPLACE " " ";" labels "${labels}")
+  endif()
+  add_executable(${target} ${src})
+  set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_link_libraries(${target} PRIVATE ${libs} GTest::gtest_main nrlab_warnings)
+  gtest_discover_tests(${target}
+    DISCOVERY_MODE PRE_TEST
+    WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+    PROPERTIES LABELS "${labels}")
+endforeach()

@@ -1,0 +1,43 @@
+// Shared test helpers: a scratch folder per test, access to the source tree.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "core/base/fs.h"
+
+namespace nrlab::testing {
+
+/// The repository root (for configs/ and datasets/fixtures/).
+std::filesystem::path source_dir();
+
+/// A fresh empty folder for the current test, under the build tree; removed when destroyed
+/// unless NRLAB_KEEP_TEST_OUTPUT is set.
+class ScratchDir {
+ public:
+  ScratchDir();
+  ~ScratchDir();
+  const std::filesystem::path& path() const { return m_path; }
+  std::filesystem::path operator/(const std::string& name) const { return m_path / name; }
+  /// Writes a text file inside the folder and returns its path.
+  std::filesystem::path write(const std::string& name, const std::string& content) const;
+
+ private:
+  std::filesystem::path m_path;
+};
+
+/// EXPECT that `statement` throws E whose what() contains `substring`.
+#define NR_EXPECT_THROW_MSG(statement, E, substring)                                   \
+  do {                                                                                 \
+    try {                                                                              \
+      statement;                                                                       \
+      ADD_FAILURE() << "expected " #E " containing \"" << (substring) << "\"";        \
+    } catch (const E& nr_e_) {                                                         \
+      EXPECT_NE(std::string(nr_e_.what()).find(substring), std::string::npos)          \
+          << "message: " << nr_e_.what();                                              \
+    }                                                                                  \
+  } while (false)
+
+}  // namespace nrlab::testing

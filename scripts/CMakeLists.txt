@@ -1,5 +1,8 @@
 # The `nrlab` command: scripts/main.cpp plus the nrlab_cli library (subcommands in scripts/cli/,
 # benchmarks in scripts/bench/), so tests can call subcommands in-process.
+if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+  return()
+endif()
 file(GLOB_RECURSE NRLAB_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
 add_library(nrlab_cli STATIC ${NRLAB_CLI_SOURCES})

@@ -2,7 +2,10 @@
 add_library(nrlab_warnings INTERFACE)
 target_compile_options(nrlab_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor -Woverloaded-virtual
-  -Wno-missing-field-initializers)
+  -Wno-missing-field-initializers
+  # GCC 12 reports false -Wrestrict positives inside libstdc++'s std::string at -O2/-O3
+  # (GCC bugs 105329 and 105651); they are not in nrlab's code.
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
 
 # Code generation flags shared by every target.
 add_library(nrlab_options INTERFACE)

@@ -1,0 +1,68 @@
+#include "neural/interop.h"
+
+#include <mutex>
+
+#include "core/base/check.h"
+#include "core/base/parallel.h"
+#include "core/base/strings.h"
+#include "core/base/version.h"
+
+namespace nrlab::neural {
+
+torch::Tensor image_to_tensor(const Image& image) {
+  auto t = torch::empty({image.height(), image.width(), image.channels()}, torch::kFloat32);
+  std::memcpy(t.data_ptr<float>(), image.data(), image.values().size() * sizeof(float));
+  return t;
+}
+
+Image tensor_to_image(const torch::Tensor& tensor) {
+  torch::Tensor t = tensor.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  if (t.dim() == 2) t = t.unsqueeze(2);
+  NR_CHECK_MSG(t.dim() == 3 && t.size(2) >= 1 && t.size(2) <= 4, "tensor_to_image expects [H, W, C<=4], got {}",
+               format("{}", t.sizes()));
+  Image img(static_cast<int>(t.size(1)), static_cast<int>(t.size(0)), static_cast<int>(t.size(2)));
+  std::memcpy(img.data(), t.data_ptr<float>(), img.values().size() * sizeof(float));
+  return img;
+}
+
+std::pair<torch::Tensor, torch::Tensor> rays_to_tensors(const std::vector<Ray>& rays) {
+  auto n = static_cast<int64_t>(rays.size());
+  auto o = torch::empty({n, 3}, torch::kFloat32), d = torch::empty({n, 3}, torch::kFloat32);
+  float* po = o.data_ptr<float>();
+  float* pd = d.data_ptr<float>();
+  for (int64_t i = 0; i < n; ++i) {
+    const Ray& r = rays[static_cast<size_t>(i)];
+    for (int k = 0; k < 3; ++k) {
+      po[3 * i + k] = r.o[k];
+      pd[3 * i + k] = r.d[k];
+    }
+  }
+  return {o, d};
+}
+
+void check_shape(const torch::Tensor& t, const std::vector<int64_t>& expected, const char* what) {
+  bool ok = t.dim() == static_cast<int64_t>(expected.size());
+  for (size_t i = 0; ok && i < expected.size(); ++i) ok = expected[i] < 0 || t.size(static_cast<int64_t>(i)) == expected[i];
+  if (!ok) {
+    std::vector<std::string> e;
+    for (int64_t v : expected) e.push_back(v < 0 ? "*" : std::to_string(v));
+    throw InternalError(format("tensor {} has shape {}, expected [{}]", what, format("{}", t.sizes()), join(e, ", ")));
+  }
+}
+
+void init_runtime() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    register_component_version("libtorch", TORCH_VERSION);
+    add_thread_count_hook("libtorch", [](int n) {
+      at::set_num_threads(n);
+      // The inter-op pool can only be sized before its first use; later calls throw.
+      try {
+        at::set_num_interop_threads(n);
+      } catch (const std::exception&) {
+      }
+    });
+  });
+}
+
+}  // namespace nrlab::neural

@@ -1,0 +1,33 @@
+// Conversions between nrlab's core types and torch::Tensor. core/ never includes LibTorch;
+// this is the one place where images and rays cross into tensors and back.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "core/image/image.h"
+#include "core/math/ray.h"
+
+namespace nrlab::neural {
+
+/// [H, W, C] float32 tensor (a copy) of an image.
+torch::Tensor image_to_tensor(const Image& image);
+/// An image from a [H, W, C] (C in 1..4) or [H, W] float tensor of any device or dtype.
+/// InternalError on other shapes.
+Image tensor_to_image(const torch::Tensor& tensor);
+
+/// Origins and directions of rays as two [N, 3] float32 tensors (world space).
+std::pair<torch::Tensor, torch::Tensor> rays_to_tensors(const std::vector<Ray>& rays);
+
+/// Checks a tensor's shape against `expected` (-1 matches any size), naming `what` in the
+/// error; module boundaries use it (NR_CHECK_SHAPE).
+void check_shape(const torch::Tensor& t, const std::vector<int64_t>& expected, const char* what);
+
+/// Registers LibTorch's version and makes set_num_threads() also size LibTorch's intra-op and
+/// inter-op pools (LibTorch starts with one thread on this machine otherwise). Idempotent.
+void init_runtime();
+
+}  // namespace nrlab::neural
+
+#define NR_CHECK_SHAPE(tensor, ...) ::nrlab::neural::check_shape((tensor), {__VA_ARGS__}, #tensor)

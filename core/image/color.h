@@ -15,6 +15,8 @@ inline float srgb_to_linear(float v) {
 /// Linear value to encoded sRGB; input clamped to [0, 1].
 inline float linear_to_srgb(float v) {
   v = clamp(v, 0.f, 1.f);
+  // pow() rounding would map 1 to 1 - 2^-24; white must stay exactly white.
+  if (v >= 1.f) return 1.f;
   return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.f / 2.4f) - 0.055f;
 }
 inline Rgb srgb_to_linear(const Rgb& c) { return {srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z)}; }

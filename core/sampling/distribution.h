@@ -1,0 +1,118 @@
+// Piecewise-constant distributions for importance sampling tabulated functions (pbrt-v4's
+// PiecewiseConstant1D/2D): emission profiles, environment maps, light selection.
+//
+// The cdf is kept in double precision: with millions of pieces (a 4k environment map) a float
+// cdf loses the small pieces' probabilities to round-off.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/math/vector.h"
+
+namespace nrlab {
+
+/// The density proportional to a non-negative step function with n equal-width pieces over
+/// [min, max]. A function that is zero everywhere is sampled uniformly instead (integral()
+/// still reports 0). Negative or non-finite values are a bug of the caller (NR_CHECK): code
+/// that builds one from user data validates the data first and reports an InputError.
+class Distribution1D {
+ public:
+  struct ContinuousSample {
+    float x = 0;     ///< in [min, max)
+    float pdf = 0;   ///< density at x with respect to x (integrates to 1 over [min, max])
+    int offset = 0;  ///< the piece x lies in
+  };
+  struct DiscreteSample {
+    int index = 0;         ///< the chosen piece, in [0, n)
+    float pmf = 0;         ///< its probability
+    float u_remapped = 0;  ///< where u fell within the piece, in [0, 1): a fresh sample
+  };
+
+  Distribution1D() = default;
+  /// `f` holds n >= 1 values, non-negative and finite; needs min < max.
+  explicit Distribution1D(std::span<const float> f, float min = 0, float max = 1);
+
+  int size() const { return static_cast<int>(m_func.size()); }
+  float min() const { return m_min; }
+  float max() const { return m_max; }
+  /// The integral of the function over [min, max] (0 for an all-zero function).
+  double integral() const { return m_integral; }
+  /// Whether the function was zero everywhere and is sampled uniformly.
+  bool is_uniform_fallback() const { return m_integral == 0; }
+  /// The n + 1 cdf values at the piece boundaries; cdf[0] = 0, cdf[n] = 1.
+  std::span<const double> cdf() const { return m_cdf; }
+  /// The function values given to the constructor.
+  std::span<const float> func() const { return m_func; }
+
+  /// Inverts the cdf at u in [0, 1). Pieces with zero value are never returned.
+  ContinuousSample sample_continuous(float u) const;
+  /// Chooses a piece with probability proportional to its value.
+  DiscreteSample sample_discrete(float u) const;
+  /// The density at x with respect to x (0 outside [min, max]).
+  float pdf(float x) const;
+  /// The piece containing x (clamped to [0, n)); sample_continuous() returns x with
+  /// offset_of(x) == offset, so pdf(x) is the density it reported.
+  int offset_of(float x) const;
+  /// The probability of piece `index`.
+  float pmf(int index) const;
+  /// The u with sample_continuous(u).x == x (up to round-off), for x in [min, max]; for x in
+  /// a zero-valued piece, the cdf there.
+  float invert(float x) const;
+
+  std::string to_string() const;
+
+ private:
+  /// The piece whose cdf interval [cdf[o], cdf[o+1]) contains u.
+  int find_offset(double u) const;
+
+  std::vector<float> m_func;
+  std::vector<double> m_cdf;
+  double m_integral = 0;
+  float m_min = 0, m_max = 1;
+};
+
+/// A density on [0, 1]^2 proportional to a step function on an nu x nv grid: a marginal
+/// distribution over the rows (y) times a conditional distribution within each row (x).
+/// For an environment map in latitude-longitude form, give it luminance * sin(theta) per
+/// pixel (the caller multiplies by sin(theta): the pixels of a row near a pole cover less
+/// solid angle) and convert the returned area density to solid angle with
+/// pdf / (2 pi^2 sin(theta)).
+class Distribution2D {
+ public:
+  struct Sample {
+    Vec2f p;        ///< in [0, 1)^2
+    float pdf = 0;  ///< density per unit area of [0, 1]^2
+  };
+
+  /// `f` holds nu * nv values in row-major order: f[y * nu + x] covers
+  /// [x / nu, (x + 1) / nu) x [y / nv, (y + 1) / nv).
+  Distribution2D(std::span<const float> f, int nu, int nv);
+
+  int nu() const { return m_nu; }
+  int nv() const { return m_nv; }
+  /// The integral of the function over [0, 1]^2.
+  double integral() const { return m_marginal.integral(); }
+
+  /// u.y chooses the row, u.x the point within it.
+  Sample sample(Vec2f u) const;
+  /// The density at p (0 outside [0, 1]^2).
+  float pdf(Vec2f p) const;
+  /// The u with sample(u).p == p (up to round-off).
+  Vec2f invert(Vec2f p) const;
+
+  const Distribution1D& marginal() const { return m_marginal; }
+  const Distribution1D& conditional(int row) const {
+    return m_conditional[static_cast<size_t>(row)];
+  }
+
+  std::string to_string() const;
+
+ private:
+  int m_nu = 0, m_nv = 0;
+  std::vector<Distribution1D> m_conditional;
+  Distribution1D m_marginal;
+};
+
+}  // namespace nrlab

@@ -58,6 +58,8 @@ enum class MaterialType {
 
 std::string to_string(MaterialType t);
 
+/// Textured parameters multiply their factor, as in glTF: roughness = roughness x
+/// roughness_texture[channel], base colour = base_color x texture, and so on.
 struct Material {
   std::string name;
   MaterialType type = MaterialType::Diffuse;
@@ -82,6 +84,10 @@ struct Material {
   TextureRef transmission_texture;
   bool thin_walled = false;    ///< transmissive surface without volume (glTF without KHR_materials_volume)
   float thickness = 0.f;       ///< KHR_materials_volume thicknessFactor (informational)
+  /// KHR_materials_volume Beer-Lambert absorption (solid transmissive materials): white light
+  /// turns into attenuation_color after travelling attenuation_distance (world units) inside.
+  Rgb attenuation_color{1.f};
+  float attenuation_distance = kInfinity;
 
   Rgb emission{0.f};           ///< emitted radiance = emission * emission_strength [W/(sr m^2)]
   float emission_strength = 1.f;
@@ -108,11 +114,18 @@ struct Material {
 
 /// A triangle mesh with one material (a glTF primitive). Attributes are per vertex; `normals`
 /// and `uvs` are either empty or as long as `positions`.
+///
+/// Empty `normals` mean flat shading with the geometric normal. Texture coordinates follow glTF:
+/// (0, 0) is the top-left corner of a texture image (its first row), v grows downwards; loaders
+/// of bottom-left-origin formats (OBJ) store v' = 1 - v.
 struct Mesh {
   std::string name;
   std::vector<Vec3f> positions;
   std::vector<Vec3f> normals;
   std::vector<Vec2f> uvs;
+  /// Second UV set (glTF TEXCOORD_1), used by TextureRefs with uv_set 1; empty or as long as
+  /// `positions`.
+  std::vector<Vec2f> uvs1;
   std::vector<Vec3u> triangles;  ///< counter-clockwise front faces
   int material = -1;             ///< index into Scene::materials
 
@@ -123,6 +136,13 @@ struct Mesh {
 };
 
 /// A placement of a mesh in the world. A mesh referenced by several instances is stored once.
+///
+/// Front faces: Mesh::triangles wind counter-clockwise in object space, and the front side
+/// follows the object-space normal through Transform::normal(). Under a mirroring
+/// world_from_object (swaps_handedness()) the world-space winding is therefore clockwise: code
+/// that flattens instances to world-space triangles reverses their order (write_obj does).
+/// This is glTF's rule too (a negative determinant makes front faces clockwise), so mirrored
+/// geometry is not turned inside out.
 struct Instance {
   std::string name;
   int mesh = -1;

@@ -1,0 +1,42 @@
+// Internal pieces of the OBJ loader shared by obj_loader.cpp and obj_mtl.cpp. Not part of
+// nrlab's interface.
+#pragma once
+
+#include <map>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/base/error.h"
+#include "core/base/fs.h"
+#include "core/scene/scene.h"
+
+namespace nrlab::obj {
+
+/// The whitespace-separated tokens of `line` (views into it).
+std::vector<std::string_view> tokenize(std::string_view line);
+
+/// `s` as a float; InputError at `where` naming the token when it is not a finite number.
+float parse_float(std::string_view s, const SourceLocation& where);
+
+/// `s` as an integer; InputError at `where` when it is not one.
+long parse_int(std::string_view s, const SourceLocation& where);
+
+/// One MTL material: the converted Material (texture references unset) and its map_Kd.
+struct MtlMaterial {
+  Material material;
+  fs::path map_kd;              ///< diffuse texture file, empty when none
+  SourceLocation map_kd_where;  ///< where map_Kd was given, for errors
+};
+
+/// Parses MTL `file` into `out` (a later newmtl of the same name replaces the earlier one).
+/// `where` is the mtllib statement, for the error when the file is missing.
+void read_mtl(const fs::path& file, const SourceLocation& where,
+              std::map<std::string, MtlMaterial>& out);
+
+/// Loads an image file as a Texture of linear values: integer (8/16-bit) colour channels are
+/// sRGB-decoded when `srgb`, float formats are taken as linear; alpha stays linear. Grey becomes
+/// RGB and grey-alpha RGBA. InputError at `where` when the file is missing or unreadable.
+Texture load_texture_file(const fs::path& file, bool srgb, const SourceLocation& where);
+
+}  // namespace nrlab::obj

@@ -23,7 +23,9 @@
 //    strength.
 //  - Glass: transmission needs KHR_materials_transmission; ior defaults to 1.5; a transmissive
 //    material is solid (thin_walled = false) when KHR_materials_volume is present with a
-//    thicknessFactor > 0, as the volume extension defines; otherwise it is thin-walled.
+//    thicknessFactor > 0, as the volume extension defines ("a value greater than 0 turns the
+//    mesh into a volume"); otherwise it is thin-walled. Blender writes the volume extension
+//    only with a non-zero thickness, so its solid glass always loads as solid.
 //  - Light units: see GltfOptions::lumens_per_watt.
 //  - Missing normals: see GltfOptions::smooth_missing_normals.
 //  - Unsupported extensions: ignored with a warning naming them (known or unknown); listed in
@@ -41,9 +43,11 @@ struct GltfOptions {
   /// nrlab's radiometric ones: a point or spot light of I candela gets Light::intensity =
   /// colour x I / lumens_per_watt [W/sr]; a directional light of E lux gets colour x E /
   /// lumens_per_watt [W/m^2]. The default, 683 lm/W (the peak luminous efficacy at 555 nm),
-  /// inverts Blender's exporter in its default "Standard" lighting mode, which writes a point
-  /// light of P watts as P / (4 pi) x 683 cd and a sun of S W/m^2 as S x 683 lux. Use 1 for
-  /// files whose intensities are already radiometric (Blender's "Unitless" mode).
+  /// inverts Blender 3.4's exporter in its default "Standard" lighting mode, which writes a
+  /// point or spot light of P watts as P / (4 pi) x 683 cd and a sun of S W/m^2 as S x 683 lux:
+  /// nrlab then gets P / (4 pi) W/sr and S W/m^2. Use 1 for files exported in Blender's
+  /// "Unitless" mode (P / (4 pi) and S written as they are). Blender's deprecated "Raw" mode
+  /// (P and S unchanged) cannot be inverted by one factor for both kinds of light.
   float lumens_per_watt = 683.f;
   /// glTF scene to load; -1 loads the file's default scene, or scene 0 when it names none.
   int scene = -1;

@@ -1,0 +1,258 @@
+// EmbreeScene ray queries: single rays (rtcIntersect1 / rtcOccluded1) and batches, through the
+// stream API (rtcIntersect1M / rtcOccluded1M) or 16-wide packets (rtcIntersect16 /
+// rtcOccluded16), in parallel over chunks of rays.
+#include <algorithm>
+
+#include "core/accel/embree_scene_impl.h"
+#include "core/base/check.h"
+#include "core/base/parallel.h"
+#include "core/base/stats.h"
+
+namespace nrlab {
+
+namespace {
+
+Counter& rays_counter() {
+  static Counter& c = counter("embree.rays");
+  return c;
+}
+Counter& shadow_rays_counter() {
+  static Counter& c = counter("embree.shadow_rays");
+  return c;
+}
+Counter& invalid_rays_counter() {
+  static Counter& c = counter("embree.invalid_rays");
+  return c;
+}
+
+/// Single-ray counts, buffered per thread: an atomic add per ray on a counter shared by all
+/// threads costs a contended cache line per ray, a sizeable part of a ~150 ns ray.
+struct ThreadRayCounts {
+  static constexpr int64_t kFlushEvery = 256;
+  int64_t rays = 0, shadow_rays = 0, invalid = 0;
+
+  ~ThreadRayCounts() { flush(); }
+  void flush() {
+    if (rays) rays_counter().add(rays);
+    if (shadow_rays) shadow_rays_counter().add(shadow_rays);
+    if (invalid) invalid_rays_counter().add(invalid);
+    rays = shadow_rays = invalid = 0;
+  }
+  void add(int64_t& slot) {
+    if (++slot >= kFlushEvery) flush();
+  }
+};
+
+thread_local ThreadRayCounts t_counts;
+
+/// Rays per parallel chunk: large enough for Embree's stream sorting and to amortize the
+/// chunk hand-out, small enough to balance two threads on a 512x512 image.
+constexpr int64_t kBatchGrain = 1024;
+
+RTCIntersectContext make_context(bool coherent) {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  return ctx;
+}
+
+void init_ray_hit(const Ray& r, RTCRayHit& rh) {
+  to_embree_ray(r, rh.ray);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+}
+
+/// Per-thread scratch for the stream API.
+struct StreamScratch {
+  std::vector<RTCRayHit> ray_hits;
+  std::vector<RTCRay> rays;
+  std::vector<uint32_t> index;  ///< position of each traced ray in the batch
+};
+thread_local StreamScratch t_stream;
+
+}  // namespace
+
+void EmbreeScene::flush_thread_counters() { t_counts.flush(); }
+
+std::optional<Hit> EmbreeScene::intersect(const Ray& ray) const {
+  if (!ray_is_traceable(ray)) {
+    t_counts.add(t_counts.invalid);
+    return std::nullopt;
+  }
+  t_counts.add(t_counts.rays);
+  RTCIntersectContext ctx = make_context(false);
+  RTCRayHit rh;
+  init_ray_hit(ray, rh);
+  rtcIntersect1(m_impl->top, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  return m_impl->make_hit(rh.ray.tfar, rh.hit.geomID, rh.hit.instID[0], rh.hit.primID, rh.hit.u, rh.hit.v,
+                          Vec3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+}
+
+bool EmbreeScene::occluded(const Ray& ray) const {
+  if (!ray_is_traceable(ray)) {
+    t_counts.add(t_counts.invalid);
+    return false;
+  }
+  t_counts.add(t_counts.shadow_rays);
+  RTCIntersectContext ctx = make_context(false);
+  RTCRay r;
+  to_embree_ray(ray, r);
+  rtcOccluded1(m_impl->top, &ctx, &r);
+  // Embree marks an occluded ray by setting tfar to -inf.
+  return r.tfar < 0.f;
+}
+
+void EmbreeScene::intersect(std::span<const Ray> rays, std::span<std::optional<Hit>> hits, bool coherent) const {
+  NR_CHECK(hits.size(), ==, rays.size());
+  const Impl& im = *m_impl;
+  std::atomic<int64_t> n_invalid{0};
+  parallel_for(static_cast<int64_t>(rays.size()), kBatchGrain, [&](int64_t begin, int64_t end, int) {
+    RTCIntersectContext ctx = make_context(coherent);
+    int64_t invalid = 0;
+    if (im.options.batch_api == BatchApi::Stream) {
+      // Gather the traceable rays, trace them as one stream, scatter the hits.
+      StreamScratch& s = t_stream;
+      s.ray_hits.resize(static_cast<size_t>(end - begin));
+      s.index.resize(s.ray_hits.size());
+      unsigned m = 0;
+      for (int64_t i = begin; i < end; ++i) {
+        hits[static_cast<size_t>(i)].reset();
+        if (!ray_is_traceable(rays[static_cast<size_t>(i)])) {
+          ++invalid;
+          continue;
+        }
+        init_ray_hit(rays[static_cast<size_t>(i)], s.ray_hits[m]);
+        s.index[m++] = static_cast<uint32_t>(i);
+      }
+      if (m > 0) rtcIntersect1M(im.top, &ctx, s.ray_hits.data(), m, sizeof(RTCRayHit));
+      for (unsigned k = 0; k < m; ++k) {
+        const RTCRayHit& rh = s.ray_hits[k];
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+        hits[s.index[k]] = im.make_hit(rh.ray.tfar, rh.hit.geomID, rh.hit.instID[0], rh.hit.primID, rh.hit.u,
+                                       rh.hit.v, Vec3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+      }
+    } else {
+      // Packets of 16 with a validity mask; untraceable rays stay masked off.
+      for (int64_t g = begin; g < end; g += 16) {
+        const int n = static_cast<int>(std::min<int64_t>(16, end - g));
+        alignas(64) int valid[16];
+        alignas(64) RTCRayHit16 p;
+        for (int j = 0; j < 16; ++j) {
+          valid[j] = 0;
+          // Inactive lanes still hold a harmless ray.
+          p.ray.org_x[j] = p.ray.org_y[j] = p.ray.org_z[j] = 0.f;
+          p.ray.dir_x[j] = p.ray.dir_y[j] = 0.f;
+          p.ray.dir_z[j] = 1.f;
+          p.ray.tnear[j] = 0.f;
+          p.ray.tfar[j] = -1.f;
+          p.ray.time[j] = 0.f;
+          p.ray.mask[j] = ~0u;
+          p.ray.id[j] = 0;
+          p.ray.flags[j] = 0;
+          p.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+          p.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
+          if (j >= n) continue;
+          const Ray& r = rays[static_cast<size_t>(g + j)];
+          hits[static_cast<size_t>(g + j)].reset();
+          if (!ray_is_traceable(r)) {
+            ++invalid;
+            continue;
+          }
+          valid[j] = -1;
+          p.ray.org_x[j] = r.o.x;
+          p.ray.org_y[j] = r.o.y;
+          p.ray.org_z[j] = r.o.z;
+          p.ray.dir_x[j] = r.d.x;
+          p.ray.dir_y[j] = r.d.y;
+          p.ray.dir_z[j] = r.d.z;
+          p.ray.tnear[j] = r.tmin;
+          p.ray.tfar[j] = r.tmax;
+        }
+        rtcIntersect16(valid, im.top, &ctx, &p);
+        for (int j = 0; j < n; ++j) {
+          if (!valid[j] || p.hit.geomID[j] == RTC_INVALID_GEOMETRY_ID) continue;
+          hits[static_cast<size_t>(g + j)] =
+              im.make_hit(p.ray.tfar[j], p.hit.geomID[j], p.hit.instID[0][j], p.hit.primID[j], p.hit.u[j],
+                          p.hit.v[j], Vec3f(p.hit.Ng_x[j], p.hit.Ng_y[j], p.hit.Ng_z[j]));
+        }
+      }
+    }
+    if (invalid) n_invalid.fetch_add(invalid, std::memory_order_relaxed);
+  });
+  rays_counter().add(static_cast<int64_t>(rays.size()) - n_invalid.load());
+  if (n_invalid.load()) invalid_rays_counter().add(n_invalid.load());
+}
+
+void EmbreeScene::occluded(std::span<const Ray> rays, std::span<uint8_t> occluded, bool coherent) const {
+  NR_CHECK(occluded.size(), ==, rays.size());
+  const Impl& im = *m_impl;
+  std::atomic<int64_t> n_invalid{0};
+  // Embree 3.13.5 bug: on a scene with instances, a coherent rtcOccluded16 after any
+  // incoherent one never returns (reproduced with plain Embree calls). The flag is only a
+  // hint, so packets drop it there; the stream API is not affected.
+  const bool packet_coherent = coherent && im.n_instanced == 0;
+  parallel_for(static_cast<int64_t>(rays.size()), kBatchGrain, [&](int64_t begin, int64_t end, int) {
+    RTCIntersectContext ctx = make_context(im.options.batch_api == BatchApi::Stream ? coherent : packet_coherent);
+    int64_t invalid = 0;
+    if (im.options.batch_api == BatchApi::Stream) {
+      StreamScratch& s = t_stream;
+      s.rays.resize(static_cast<size_t>(end - begin));
+      s.index.resize(s.rays.size());
+      unsigned m = 0;
+      for (int64_t i = begin; i < end; ++i) {
+        occluded[static_cast<size_t>(i)] = 0;
+        if (!ray_is_traceable(rays[static_cast<size_t>(i)])) {
+          ++invalid;
+          continue;
+        }
+        to_embree_ray(rays[static_cast<size_t>(i)], s.rays[m]);
+        s.index[m++] = static_cast<uint32_t>(i);
+      }
+      if (m > 0) rtcOccluded1M(im.top, &ctx, s.rays.data(), m, sizeof(RTCRay));
+      for (unsigned k = 0; k < m; ++k) occluded[s.index[k]] = s.rays[k].tfar < 0.f ? 1 : 0;
+    } else {
+      for (int64_t g = begin; g < end; g += 16) {
+        const int n = static_cast<int>(std::min<int64_t>(16, end - g));
+        alignas(64) int valid[16];
+        alignas(64) RTCRay16 p;
+        for (int j = 0; j < 16; ++j) {
+          valid[j] = 0;
+          p.org_x[j] = p.org_y[j] = p.org_z[j] = 0.f;
+          p.dir_x[j] = p.dir_y[j] = 0.f;
+          p.dir_z[j] = 1.f;
+          p.tnear[j] = 0.f;
+          p.tfar[j] = -1.f;
+          p.time[j] = 0.f;
+          p.mask[j] = ~0u;
+          p.id[j] = 0;
+          p.flags[j] = 0;
+          if (j >= n) continue;
+          const Ray& r = rays[static_cast<size_t>(g + j)];
+          occluded[static_cast<size_t>(g + j)] = 0;
+          if (!ray_is_traceable(r)) {
+            ++invalid;
+            continue;
+          }
+          valid[j] = -1;
+          p.org_x[j] = r.o.x;
+          p.org_y[j] = r.o.y;
+          p.org_z[j] = r.o.z;
+          p.dir_x[j] = r.d.x;
+          p.dir_y[j] = r.d.y;
+          p.dir_z[j] = r.d.z;
+          p.tnear[j] = r.tmin;
+          p.tfar[j] = r.tmax;
+        }
+        rtcOccluded16(valid, im.top, &ctx, &p);
+        for (int j = 0; j < n; ++j)
+          if (valid[j] && p.tfar[j] < 0.f) occluded[static_cast<size_t>(g + j)] = 1;
+      }
+    }
+    if (invalid) n_invalid.fetch_add(invalid, std::memory_order_relaxed);
+  });
+  shadow_rays_counter().add(static_cast<int64_t>(rays.size()) - n_invalid.load());
+  if (n_invalid.load()) invalid_rays_counter().add(n_invalid.load());
+}
+
+}  // namespace nrlab

@@ -1,0 +1,157 @@
+// Surface interactions with conservative position error bounds, and error-bounded ray spawning.
+#include "core/accel/interaction.h"
+
+#include <cmath>
+
+#include "core/accel/embree_scene_impl.h"
+#include "core/base/check.h"
+#include "core/base/format.h"
+
+namespace nrlab {
+
+namespace {
+
+/// Margin, in ulps of the triangle's extent, for Embree's intersector: it subtracts the ray
+/// origin from each vertex in float, so the plane it tests against is displaced by rounding
+/// of the order of eps times the vertex-origin distances, whatever the size of p. pbrt's own
+/// conservative intersector needs no such term. 32 covers the subtraction, the cross product
+/// and the dot product of its Pluecker and Moeller-Trumbore tests with room for triangle
+/// shape. Without it a ray spawned from an exactly representable axis-aligned plane starts
+/// exactly on it, and Embree's robust mode reports that plane again at t = 0 (measured).
+constexpr float kEmbreeMarginUlps = 32.f;
+
+/// |M| x: the matrix of absolute values times a non-negative vector (linear part only).
+Vec3f abs_linear(const Matrix4& m, const Vec3f& x) {
+  Vec3f r;
+  for (int i = 0; i < 3; ++i)
+    r[i] = std::abs(m.m[i][0]) * x.x + std::abs(m.m[i][1]) * x.y + std::abs(m.m[i][2]) * x.z;
+  return r;
+}
+
+/// Rounding bound of m.point(p) alone: gamma(3) per sum of three products and a translation
+/// (pbrt-v4's Transform::operator()(Point3fi) without the propagated term).
+Vec3f point_transform_error(const Matrix4& m, const Vec3f& p) {
+  Vec3f r = abs_linear(m, abs(p));
+  for (int i = 0; i < 3; ++i) r[i] = gamma(3) * (r[i] + std::abs(m.m[i][3]));
+  return r;
+}
+
+}  // namespace
+
+SurfaceInteraction EmbreeScene::interaction(const Ray& ray, const Hit& hit) const {
+  const Impl& im = *m_impl;
+  NR_CHECK(hit.instance, <, im.instances.size());
+  const InstanceRecord& inst = im.instances[hit.instance];
+  const Mesh& mesh = im.meshes[inst.mesh];
+  NR_CHECK(hit.triangle, <, mesh.triangles.size());
+  const GeometryRecord& g = im.geometries[static_cast<size_t>(inst.geometry)];
+  const Vec3u& tri = mesh.triangles[hit.triangle];
+  // Embree's barycentrics: p = b0 p0 + u p1 + v p2.
+  const float b1 = hit.u, b2 = hit.v, b0 = 1.f - b1 - b2;
+
+  SurfaceInteraction si;
+  si.t = hit.t;
+  si.instance = hit.instance;
+  si.triangle = hit.triangle;
+  si.material = mesh.material;
+
+  // 1. Position from the vertices in the space Embree traced (world for baked geometry, object
+  //    space for instances), with pbrt-v4's bound for the barycentric interpolation.
+  const Vec3f p0 = g.positions[tri.x], p1 = g.positions[tri.y], p2 = g.positions[tri.z];
+  const Vec3f p_local = p0 * b0 + p1 * b1 + p2 * b2;
+  Vec3f err_local = (abs(p0 * b0) + abs(p1 * b1) + abs(p2 * b2)) * gamma(7);
+  // 2. The margin for Embree's intersector, at the scale of the triangle around the point.
+  const Vec3f extent = max(max(abs(p0 - p_local), abs(p1 - p_local)), abs(p2 - p_local));
+  err_local += Vec3f(kEmbreeMarginUlps * gamma(1) * max_component(extent));
+  if (inst.baked) {
+    si.p = p_local;
+    si.p_error = err_local;
+  } else {
+    // 3. Instances: the transform's own rounding plus the propagated object-space bound
+    //    (pbrt-v4), and the rounding of Embree's world-to-object transform of a ray origin
+    //    spawned here (inverse point transform, mapped back by |M|; gamma(6) also covers
+    //    Embree's own float inversion of the matrix).
+    const Matrix4& m = inst.world_from_object.matrix();
+    const Matrix4& m_inv = inst.world_from_object.inverse_matrix();
+    si.p = inst.world_from_object.point(p_local);
+    Vec3f err = point_transform_error(m, p_local) + abs_linear(m, err_local) * (1.f + gamma(3));
+    Vec3f inv_err = abs_linear(m_inv, abs(si.p));
+    for (int i = 0; i < 3; ++i) inv_err[i] = gamma(6) * (inv_err[i] + std::abs(m_inv.m[i][3]));
+    err += abs_linear(m, inv_err) * (1.f + gamma(3));
+    si.p_error = err;
+  }
+
+  // 4. Normals: geometric from the hit; shading interpolated, falling back to geometric.
+  si.n = hit.normal;
+  si.shading_n = si.n;
+  if (!mesh.normals.empty()) {
+    const Vec3f ns_obj = mesh.normals[tri.x] * b0 + mesh.normals[tri.y] * b1 + mesh.normals[tri.z] * b2;
+    Vec3f ns = inst.identity ? ns_obj : inst.world_from_object.normal(ns_obj);
+    const float m = max_component(abs(ns));
+    if (m > 0 && std::isfinite(m)) {
+      ns = normalize(ns / m);
+      // Keep shading and geometric normal in one hemisphere (BSDFs assume it); a mesh whose
+      // vertex normals disagree with its winding gets them flipped, not its winding.
+      si.shading_n = face_forward(ns, si.n);
+    }
+  }
+
+  // 5. Texture coordinates, facing, outgoing direction.
+  si.uv = mesh.uvs.empty() ? Vec2f(b1, b2) : mesh.uvs[tri.x] * b0 + mesh.uvs[tri.y] * b1 + mesh.uvs[tri.z] * b2;
+  si.front_face = dot(ray.d, si.n) < 0.f;
+  const float m = max_component(abs(ray.d));
+  si.wo = m > 0 && std::isfinite(m) ? -normalize(ray.d / m) : Vec3f(0.f);
+  return si;
+}
+
+Vec3f offset_ray_origin(const SurfaceInteraction& si, const Vec3f& w) {
+  // The error box projected on the normal: the distance that surely clears the true plane.
+  const float d = dot(abs(si.n), si.p_error);
+  Vec3f offset = si.n * d;
+  const float side = dot(w, si.n) < 0.f ? -1.f : 1.f;
+  offset *= side;
+  Vec3f po = si.p + offset;
+  // Round away from the surface, so rounding of the addition cannot pull po back; unlike
+  // pbrt-v4 also on axes where the offset underflowed to 0 but the normal has a component.
+  for (int i = 0; i < 3; ++i) {
+    const float dir = side * si.n[i];
+    if (dir > 0)
+      po[i] = next_float_up(po[i]);
+    else if (dir < 0)
+      po[i] = next_float_down(po[i]);
+  }
+  return po;
+}
+
+Ray spawn_ray(const SurfaceInteraction& si, const Vec3f& dir) {
+  return Ray{offset_ray_origin(si, dir), dir, 0.f, kInfinity};
+}
+
+Ray spawn_ray_to(const SurfaceInteraction& si, const Vec3f& target) {
+  const Vec3f o = offset_ray_origin(si, target - si.p);
+  return Ray{o, target - o, 0.f, 1.f - kShadowEpsilon};
+}
+
+Ray spawn_ray_to(const SurfaceInteraction& from, const SurfaceInteraction& to) {
+  const Vec3f o = offset_ray_origin(from, to.p - from.p);
+  const Vec3f target = offset_ray_origin(to, o - to.p);
+  return Ray{o, target - o, 0.f, 1.f - kShadowEpsilon};
+}
+
+// --- Printing --------------------------------------------------------------------------------------
+
+std::string Hit::to_string() const {
+  return format("Hit(t {}, instance {}, triangle {}, uv ({}, {}), normal {})", t, instance, triangle, u, v, normal);
+}
+
+std::string SurfaceInteraction::to_string() const {
+  return format("SurfaceInteraction(p {} +- {}, n {}, shading_n {}, uv {}, material {}, instance {}, triangle {}, {})",
+                p, p_error, n, shading_n, uv, material, instance, triangle, front_face ? "front" : "back");
+}
+
+std::string ClosestPoint::to_string() const {
+  return format("ClosestPoint(distance {}, point {}, instance {}, triangle {}, barycentrics {})", distance, point,
+                instance, triangle, barycentrics);
+}
+
+}  // namespace nrlab

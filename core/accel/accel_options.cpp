@@ -16,6 +16,7 @@ std::string to_string(BuildQuality q) {
 
 std::string to_string(BatchApi a) {
   switch (a) {
+    case BatchApi::Auto: return "auto";
     case BatchApi::Stream: return "stream";
     case BatchApi::Packet: return "packet16";
   }

@@ -12,10 +12,14 @@ class Config;
 /// fastest (spatial splits, slower build).
 enum class BuildQuality { Low, Medium, High };
 
-/// Which Embree entry point the batched intersect()/occluded() calls use. Both give identical
-/// hits; the benchmark (`nrlab bench embree`) measures which is faster.
+/// Which Embree entry point the batched intersect()/occluded() calls use. All give identical
+/// hits. Measured with `nrlab bench embree` (per CPU-second, 1M-triangle scene and a Cornell
+/// box, default and robust mode): for camera rays the two are within 3%; for incoherent
+/// closest-hit rays packets are 3-10% faster; for incoherent occlusion rays the stream API is
+/// 18-24% faster. Auto takes the faster of each.
 enum class BatchApi {
-  Stream,  ///< rtcIntersect1M / rtcOccluded1M over chunks of rays (the default, see below)
+  Auto,    ///< packets for intersect(), the stream API for occluded() (the default)
+  Stream,  ///< rtcIntersect1M / rtcOccluded1M over chunks of rays
   Packet,  ///< rtcIntersect16 / rtcOccluded16 over groups of 16 rays
 };
 
@@ -32,12 +36,15 @@ std::string to_string(InstancingMode m);
 
 struct AccelOptions {
   /// RTC_SCENE_FLAG_ROBUST: watertight triangle tests and conservative box tests, at some
-  /// cost in speed. Config key `robust`.
+  /// cost in speed. Config key `robust`. Measured here: the default kernel lets about 2% of
+  /// rays aimed exactly at shared edges and vertices slip through (none of 10^6 random rays
+  /// from inside a closed icosphere); robust mode lets none through. Robust mode also reports
+  /// a hit at t = 0 for a ray starting exactly on a triangle (the default mode does not).
   bool robust = false;
   /// BVH build quality. Config key `build_quality`: low | medium | high.
   BuildQuality build_quality = BuildQuality::Medium;
   /// Batched-query entry point (not a config key: a benchmark choice, see BatchApi).
-  BatchApi batch_api = BatchApi::Stream;
+  BatchApi batch_api = BatchApi::Auto;
   /// Instance handling (not a config key: tests and benchmarks compare the two).
   InstancingMode instancing = InstancingMode::Auto;
 

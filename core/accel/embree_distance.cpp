@@ -7,7 +7,6 @@
 #include "core/accel/triangle_geometry.h"
 #include "core/accel/winding_number.h"
 #include "core/base/check.h"
-#include "core/base/stats.h"
 
 namespace nrlab {
 
@@ -76,8 +75,7 @@ std::vector<Vec3f> vote_directions(int n) {
 }  // namespace
 
 std::optional<ClosestPoint> EmbreeScene::closest_point(const Vec3f& p, float max_distance) const {
-  static Counter& queries = counter("embree.point_queries");
-  queries.add();
+  count_single_point_query();
   if (!is_finite(p) || !(max_distance >= 0.f) || m_impl->n_triangles == 0) return std::nullopt;
   PointQueryState state;
   state.impl = m_impl.get();
@@ -143,8 +141,7 @@ RayCrossings EmbreeScene::count_crossings(const Vec3f& p, const Vec3f& d) const 
     ray.tmin = next_float_up(t);
     if (!(ray.tmin <= ray.tmax) || std::isinf(ray.tmin)) break;
   }
-  static Counter& rays = counter("embree.rays");
-  rays.add(out.crossings + 1);
+  count_single_rays(out.crossings + 1);
   return out;
 }
 

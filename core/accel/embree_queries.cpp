@@ -1,6 +1,7 @@
 // EmbreeScene ray queries: single rays (rtcIntersect1 / rtcOccluded1) and batches, through the
 // stream API (rtcIntersect1M / rtcOccluded1M) or 16-wide packets (rtcIntersect16 /
-// rtcOccluded16), in parallel over chunks of rays.
+// rtcOccluded16), in parallel over chunks of rays. BatchApi::Auto picks per query (see
+// accel_options.h for the measurements).
 #include <algorithm>
 
 #include "core/accel/embree_scene_impl.h"
@@ -25,21 +26,27 @@ Counter& invalid_rays_counter() {
   return c;
 }
 
-/// Single-ray counts, buffered per thread: an atomic add per ray on a counter shared by all
-/// threads costs a contended cache line per ray, a sizeable part of a ~150 ns ray.
+Counter& point_queries_counter() {
+  static Counter& c = counter("embree.point_queries");
+  return c;
+}
+
+/// Single-query counts of one thread (see count_single_ray()).
 struct ThreadRayCounts {
   static constexpr int64_t kFlushEvery = 256;
-  int64_t rays = 0, shadow_rays = 0, invalid = 0;
+  int64_t rays = 0, shadow_rays = 0, invalid = 0, point_queries = 0;
 
   ~ThreadRayCounts() { flush(); }
   void flush() {
     if (rays) rays_counter().add(rays);
     if (shadow_rays) shadow_rays_counter().add(shadow_rays);
     if (invalid) invalid_rays_counter().add(invalid);
-    rays = shadow_rays = invalid = 0;
+    if (point_queries) point_queries_counter().add(point_queries);
+    rays = shadow_rays = invalid = point_queries = 0;
   }
-  void add(int64_t& slot) {
-    if (++slot >= kFlushEvery) flush();
+  void add(int64_t& slot, int64_t n = 1) {
+    slot += n;
+    if (slot >= kFlushEvery) flush();
   }
 };
 
@@ -72,14 +79,20 @@ thread_local StreamScratch t_stream;
 
 }  // namespace
 
+void count_single_ray() { t_counts.add(t_counts.rays); }
+void count_single_shadow_ray() { t_counts.add(t_counts.shadow_rays); }
+void count_single_invalid_ray() { t_counts.add(t_counts.invalid); }
+void count_single_point_query() { t_counts.add(t_counts.point_queries); }
+void count_single_rays(int64_t n) { t_counts.add(t_counts.rays, n); }
+
 void EmbreeScene::flush_thread_counters() { t_counts.flush(); }
 
 std::optional<Hit> EmbreeScene::intersect(const Ray& ray) const {
   if (!ray_is_traceable(ray)) {
-    t_counts.add(t_counts.invalid);
+    count_single_invalid_ray();
     return std::nullopt;
   }
-  t_counts.add(t_counts.rays);
+  count_single_ray();
   RTCIntersectContext ctx = make_context(false);
   RTCRayHit rh;
   init_ray_hit(ray, rh);
@@ -91,10 +104,10 @@ std::optional<Hit> EmbreeScene::intersect(const Ray& ray) const {
 
 bool EmbreeScene::occluded(const Ray& ray) const {
   if (!ray_is_traceable(ray)) {
-    t_counts.add(t_counts.invalid);
+    count_single_invalid_ray();
     return false;
   }
-  t_counts.add(t_counts.shadow_rays);
+  count_single_shadow_ray();
   RTCIntersectContext ctx = make_context(false);
   RTCRay r;
   to_embree_ray(ray, r);
@@ -106,11 +119,12 @@ bool EmbreeScene::occluded(const Ray& ray) const {
 void EmbreeScene::intersect(std::span<const Ray> rays, std::span<std::optional<Hit>> hits, bool coherent) const {
   NR_CHECK(hits.size(), ==, rays.size());
   const Impl& im = *m_impl;
+  const bool packets = im.options.batch_api != BatchApi::Stream;  // Auto: packets (see BatchApi)
   std::atomic<int64_t> n_invalid{0};
   parallel_for(static_cast<int64_t>(rays.size()), kBatchGrain, [&](int64_t begin, int64_t end, int) {
     RTCIntersectContext ctx = make_context(coherent);
     int64_t invalid = 0;
-    if (im.options.batch_api == BatchApi::Stream) {
+    if (!packets) {
       // Gather the traceable rays, trace them as one stream, scatter the hits.
       StreamScratch& s = t_stream;
       s.ray_hits.resize(static_cast<size_t>(end - begin));
@@ -191,11 +205,12 @@ void EmbreeScene::occluded(std::span<const Ray> rays, std::span<uint8_t> occlude
   // Embree 3.13.5 bug: on a scene with instances, a coherent rtcOccluded16 after any
   // incoherent one never returns (reproduced with plain Embree calls). The flag is only a
   // hint, so packets drop it there; the stream API is not affected.
+  const bool packets = im.options.batch_api == BatchApi::Packet;  // Auto: the stream API
   const bool packet_coherent = coherent && im.n_instanced == 0;
   parallel_for(static_cast<int64_t>(rays.size()), kBatchGrain, [&](int64_t begin, int64_t end, int) {
-    RTCIntersectContext ctx = make_context(im.options.batch_api == BatchApi::Stream ? coherent : packet_coherent);
+    RTCIntersectContext ctx = make_context(packets ? packet_coherent : coherent);
     int64_t invalid = 0;
-    if (im.options.batch_api == BatchApi::Stream) {
+    if (!packets) {
       StreamScratch& s = t_stream;
       s.rays.resize(static_cast<size_t>(end - begin));
       s.index.resize(s.rays.size());

@@ -208,6 +208,7 @@ EmbreeScene::EmbreeScene(EmbreeScene&&) noexcept = default;
 EmbreeScene& EmbreeScene::operator=(EmbreeScene&&) noexcept = default;
 
 const AccelOptions& EmbreeScene::options() const { return m_impl->options; }
+void EmbreeScene::set_batch_api(BatchApi api) { m_impl->options.batch_api = api; }
 const EmbreeDevice& EmbreeScene::device() const { return *m_impl->device; }
 Bounds3f EmbreeScene::bounds() const { return m_impl->bounds; }
 size_t EmbreeScene::triangle_count() const { return m_impl->n_triangles; }
@@ -232,6 +233,8 @@ Vec3f EmbreeScene::Impl::world_normal(const InstanceRecord& inst, const Vec3f& n
   // Scale by the largest component first: |Ng| is twice the triangle's area and may square to
   // an overflow (huge triangles) or underflow (tiny ones).
   const float m = max_component(abs(n));
+  // Degenerate triangles never reach Embree, so this needs an instance scale extreme enough
+  // for the normal transform to under- or overflow. Any unit vector beats a NaN there.
   if (!(m > 0) || !std::isfinite(m)) return Vec3f(0, 0, 1);
   n = n / m;
   return normalize(n) * inst.orientation;

@@ -66,7 +66,9 @@ class EmbreeScene {
   // "embree.rays" (intersect) and "embree.shadow_rays" (occluded); single-ray calls buffer
   // their counts per thread and add them every 256 rays (see flush_thread_counters()).
 
-  /// The closest hit with t in [ray.tmin, ray.tmax], or nullopt.
+  /// The closest hit with t in [ray.tmin, ray.tmax], or nullopt. A ray lying in a face's plane
+  /// never hits that face (Embree's determinant is 0) but may hit the faces it crosses at
+  /// their shared edge; robust mode also counts hits at exactly t = tmin.
   std::optional<Hit> intersect(const Ray& ray) const;
   /// Whether anything is hit with t in [ray.tmin, ray.tmax].
   bool occluded(const Ray& ray) const;
@@ -94,7 +96,7 @@ class EmbreeScene {
   /// The closest surface point within `max_distance` of `p` (rtcPointQuery), or nullopt.
   /// Exact point-triangle distances, computed in world space in double precision, so
   /// instances with any affine transform (shear, anisotropic scale) are handled correctly.
-  /// Counts "embree.point_queries".
+  /// Counts "embree.point_queries" (buffered per thread like single rays).
   std::optional<ClosestPoint> closest_point(const Vec3f& p, float max_distance = kInfinity) const;
 
   /// Generalized winding number of instance `instance` at world point `p` (exact, O(n)).
@@ -119,6 +121,9 @@ class EmbreeScene {
   // --- Information ------------------------------------------------------------------------------
 
   const AccelOptions& options() const;
+  /// Switches the batched entry point without rebuilding (benchmarks compare the two). Not
+  /// thread-safe: call it only while no query runs.
+  void set_batch_api(BatchApi api);
   const EmbreeDevice& device() const;
   /// World-space bounds of everything built.
   Bounds3f bounds() const;

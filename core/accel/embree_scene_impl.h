@@ -76,6 +76,16 @@ struct EmbreeScene::Impl {
                const Vec3f& ng) const;
 };
 
+/// Per-thread buffered counts for single queries (embree_queries.cpp): an atomic add per query
+/// on a counter shared by all threads costs a contended cache line each time, a sizeable part
+/// of a ~150 ns ray. They reach the named counters every 256 events, at thread exit and on
+/// EmbreeScene::flush_thread_counters().
+void count_single_ray();
+void count_single_shadow_ray();
+void count_single_invalid_ray();
+void count_single_point_query();
+void count_single_rays(int64_t n);
+
 /// Embree's ray from ours (mask all, no motion blur).
 inline void to_embree_ray(const Ray& r, RTCRay& out) {
   out.org_x = r.o.x;

@@ -26,7 +26,7 @@ using testing::make_icosphere;
 using testing::make_scene;
 using testing::TestRng;
 
-AccelOptions options(bool robust, BatchApi api = BatchApi::Stream) {
+AccelOptions options(bool robust, BatchApi api = BatchApi::Auto) {
   AccelOptions o;
   o.robust = robust;
   o.batch_api = api;
@@ -217,7 +217,7 @@ TEST(EmbreeScene, InvalidRaysMissWithoutReachingEmbree) {
   }
   EmbreeScene::flush_thread_counters();
   EXPECT_EQ(counter("embree.invalid_rays").value() - invalid_before, 2 * n_invalid);
-  for (BatchApi api : {BatchApi::Stream, BatchApi::Packet}) {
+  for (BatchApi api : {BatchApi::Auto, BatchApi::Stream, BatchApi::Packet}) {
     EmbreeScene batched(make_scene(make_box(Vec3f(-1.f), Vec3f(1.f))), options(false, api));
     std::vector<std::optional<Hit>> hits(rays.size());
     std::vector<uint8_t> occ(rays.size(), 7);
@@ -293,7 +293,9 @@ TEST(EmbreeScene, SingleAndBatchedAgree) {
   Scene scene = mixed_scene();
   std::vector<Ray> rays = random_rays(20000, 5);
   for (bool robust : {false, true}) {
-    for (BatchApi api : {BatchApi::Stream, BatchApi::Packet}) {
+    for (BatchApi api : {BatchApi::Auto, BatchApi::Stream, BatchApi::Packet}) {
+      // Packets after streams on a scene with instances: the order that hangs a coherent
+      // rtcOccluded16 in Embree 3.13.5 unless the flag is dropped (see embree_queries.cpp).
       EmbreeScene accel(scene, options(robust, api));
       for (bool coherent : {false, true}) {
         std::vector<std::optional<Hit>> hits(rays.size());

@@ -3,6 +3,7 @@
 // rtcOccluded16), in parallel over chunks of rays. BatchApi::Auto picks per query (see
 // accel_options.h for the measurements).
 #include <algorithm>
+#include <atomic>
 
 #include "core/accel/embree_scene_impl.h"
 #include "core/base/check.h"
@@ -13,21 +14,27 @@ namespace nrlab {
 
 namespace {
 
-Counter& rays_counter() {
-  static Counter& c = counter("embree.rays");
-  return c;
-}
-Counter& shadow_rays_counter() {
-  static Counter& c = counter("embree.shadow_rays");
-  return c;
-}
-Counter& invalid_rays_counter() {
-  static Counter& c = counter("embree.invalid_rays");
-  return c;
-}
+/// The named counters of this file.
+struct AccelCounters {
+  Counter& rays = counter("embree.rays");
+  Counter& shadow_rays = counter("embree.shadow_rays");
+  Counter& invalid_rays = counter("embree.invalid_rays");
+  Counter& point_queries = counter("embree.point_queries");
+};
 
-Counter& point_queries_counter() {
-  static Counter& c = counter("embree.point_queries");
+/// Set once the counters may be gone: threads that outlive static destruction (the thread
+/// pool is joined from a static destructor) then drop their last buffered counts instead of
+/// writing to freed counters.
+std::atomic<bool> g_counters_gone{false};
+
+/// Destroyed before the counter registry: it is constructed after it (see counters()).
+struct CountersGuard {
+  ~CountersGuard() { g_counters_gone.store(true); }
+};
+
+AccelCounters& counters() {
+  static AccelCounters c;  // constructs the registry first...
+  static CountersGuard guard;  // ...so this one is destroyed before it
   return c;
 }
 
@@ -38,10 +45,12 @@ struct ThreadRayCounts {
 
   ~ThreadRayCounts() { flush(); }
   void flush() {
-    if (rays) rays_counter().add(rays);
-    if (shadow_rays) shadow_rays_counter().add(shadow_rays);
-    if (invalid) invalid_rays_counter().add(invalid);
-    if (point_queries) point_queries_counter().add(point_queries);
+    if (g_counters_gone.load(std::memory_order_relaxed)) return;
+    AccelCounters& c = counters();
+    if (rays) c.rays.add(rays);
+    if (shadow_rays) c.shadow_rays.add(shadow_rays);
+    if (invalid) c.invalid_rays.add(invalid);
+    if (point_queries) c.point_queries.add(point_queries);
     rays = shadow_rays = invalid = point_queries = 0;
   }
   void add(int64_t& slot, int64_t n = 1) {
@@ -194,8 +203,8 @@ void EmbreeScene::intersect(std::span<const Ray> rays, std::span<std::optional<H
     }
     if (invalid) n_invalid.fetch_add(invalid, std::memory_order_relaxed);
   });
-  rays_counter().add(static_cast<int64_t>(rays.size()) - n_invalid.load());
-  if (n_invalid.load()) invalid_rays_counter().add(n_invalid.load());
+  counters().rays.add(static_cast<int64_t>(rays.size()) - n_invalid.load());
+  if (n_invalid.load()) counters().invalid_rays.add(n_invalid.load());
 }
 
 void EmbreeScene::occluded(std::span<const Ray> rays, std::span<uint8_t> occluded, bool coherent) const {
@@ -266,8 +275,8 @@ void EmbreeScene::occluded(std::span<const Ray> rays, std::span<uint8_t> occlude
     }
     if (invalid) n_invalid.fetch_add(invalid, std::memory_order_relaxed);
   });
-  shadow_rays_counter().add(static_cast<int64_t>(rays.size()) - n_invalid.load());
-  if (n_invalid.load()) invalid_rays_counter().add(n_invalid.load());
+  counters().shadow_rays.add(static_cast<int64_t>(rays.size()) - n_invalid.load());
+  if (n_invalid.load()) counters().invalid_rays.add(n_invalid.load());
 }
 
 }  // namespace nrlab

@@ -13,12 +13,12 @@ class Config;
 enum class BuildQuality { Low, Medium, High };
 
 /// Which Embree entry point the batched intersect()/occluded() calls use. All give identical
-/// hits. Measured with `nrlab bench embree` (per CPU-second, 1M-triangle scene and a Cornell
-/// box, default and robust mode): for camera rays the two are within 3%; for incoherent
-/// closest-hit rays packets are 3-10% faster; for incoherent occlusion rays the stream API is
-/// 18-24% faster. Auto takes the faster of each.
+/// hits. Measured with `nrlab bench embree` (per CPU-second; a 1M-triangle scene and a Cornell
+/// box; default and robust mode; 1 and 2 threads): for coherent camera rays the stream API is
+/// 0-10% faster, for incoherent closest-hit rays packets are 2-10% faster, and for incoherent
+/// occlusion rays the stream API is 19-24% faster. Auto takes the faster of each.
 enum class BatchApi {
-  Auto,    ///< packets for intersect(), the stream API for occluded() (the default)
+  Auto,    ///< packets for incoherent intersect(), the stream API otherwise (the default)
   Stream,  ///< rtcIntersect1M / rtcOccluded1M over chunks of rays
   Packet,  ///< rtcIntersect16 / rtcOccluded16 over groups of 16 rays
 };

@@ -1,8 +1,8 @@
 #include "core/accel/embree_device.h"
 
-#include <embree3/rtcore.h>
-
 #include <mutex>
+
+#include <embree3/rtcore.h>
 
 #include "core/base/error.h"
 #include "core/base/format.h"
@@ -16,13 +16,20 @@ namespace {
 
 const char* error_name(RTCError code) {
   switch (code) {
-    case RTC_ERROR_NONE: return "RTC_ERROR_NONE";
-    case RTC_ERROR_UNKNOWN: return "RTC_ERROR_UNKNOWN";
-    case RTC_ERROR_INVALID_ARGUMENT: return "RTC_ERROR_INVALID_ARGUMENT";
-    case RTC_ERROR_INVALID_OPERATION: return "RTC_ERROR_INVALID_OPERATION";
-    case RTC_ERROR_OUT_OF_MEMORY: return "RTC_ERROR_OUT_OF_MEMORY";
-    case RTC_ERROR_UNSUPPORTED_CPU: return "RTC_ERROR_UNSUPPORTED_CPU";
-    case RTC_ERROR_CANCELLED: return "RTC_ERROR_CANCELLED";
+    case RTC_ERROR_NONE:
+      return "RTC_ERROR_NONE";
+    case RTC_ERROR_UNKNOWN:
+      return "RTC_ERROR_UNKNOWN";
+    case RTC_ERROR_INVALID_ARGUMENT:
+      return "RTC_ERROR_INVALID_ARGUMENT";
+    case RTC_ERROR_INVALID_OPERATION:
+      return "RTC_ERROR_INVALID_OPERATION";
+    case RTC_ERROR_OUT_OF_MEMORY:
+      return "RTC_ERROR_OUT_OF_MEMORY";
+    case RTC_ERROR_UNSUPPORTED_CPU:
+      return "RTC_ERROR_UNSUPPORTED_CPU";
+    case RTC_ERROR_CANCELLED:
+      return "RTC_ERROR_CANCELLED";
   }
   return "RTC_ERROR_?";
 }
@@ -95,7 +102,8 @@ std::shared_ptr<EmbreeDevice> EmbreeDevice::shared() {
     });
   });
   std::lock_guard lock(mutex);
-  if (!device || device->threads() != num_threads()) device = std::make_shared<EmbreeDevice>(num_threads());
+  if (!device || device->threads() != num_threads())
+    device = std::make_shared<EmbreeDevice>(num_threads());
   return device;
 }
 
@@ -133,8 +141,8 @@ std::string EmbreeDevice::last_error() const {
 std::string EmbreeDevice::to_string() const {
   ssize_t tasking = rtcGetDeviceProperty(m_device, RTC_DEVICE_PROPERTY_TASKING_SYSTEM);
   const char* tasking_name = tasking == 0 ? "internal" : (tasking == 1 ? "TBB" : "PPL");
-  return format("EmbreeDevice({}, threads {}, tasking {}, config \"{}\")", RTC_VERSION_STRING, m_threads,
-                tasking_name, m_config);
+  return format("EmbreeDevice({}, threads {}, tasking {}, config \"{}\")", RTC_VERSION_STRING,
+                m_threads, tasking_name, m_config);
 }
 
 }  // namespace nrlab

@@ -27,13 +27,14 @@ bool closest_point_callback(RTCPointQueryFunctionArguments* args) {
   auto* state = static_cast<PointQueryState*>(args->userPtr);
   const EmbreeScene::Impl& im = *state->impl;
   const RTCPointQueryContext* ctx = args->context;
-  const uint32_t instance =
-      im.instance_of(args->geomID, ctx->instStackSize > 0 ? ctx->instID[0] : RTC_INVALID_GEOMETRY_ID);
+  const uint32_t instance = im.instance_of(
+      args->geomID, ctx->instStackSize > 0 ? ctx->instID[0] : RTC_INVALID_GEOMETRY_ID);
   const uint32_t triangle = im.triangle_of(im.instances[instance], args->primID);
   // Always in world space: correct for every affine transform, not only similarities.
   Vec3f v[3];
   im.world_triangle(instance, triangle, v);
-  const TrianglePoint q = closest_point_on_triangle(state->p, to_double(v[0]), to_double(v[1]), to_double(v[2]));
+  const TrianglePoint q =
+      closest_point_on_triangle(state->p, to_double(v[0]), to_double(v[1]), to_double(v[2]));
   const double d2 = length_squared(q.point - state->p);
   if (state->found && d2 >= state->best_d2) return false;
   state->found = true;
@@ -176,7 +177,8 @@ InsideVote EmbreeScene::inside_by_parity(const Vec3f& p, std::span<const Vec3f> 
 }
 
 bool EmbreeScene::inside(const Vec3f& p, InsideMethod method) const {
-  return method == InsideMethod::WindingNumber ? winding_number(p) > 0.5 : inside_by_parity(p).inside;
+  return method == InsideMethod::WindingNumber ? winding_number(p) > 0.5
+                                               : inside_by_parity(p).inside;
 }
 
 }  // namespace nrlab

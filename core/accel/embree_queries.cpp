@@ -33,7 +33,7 @@ struct CountersGuard {
 };
 
 AccelCounters& counters() {
-  static AccelCounters c;  // constructs the registry first...
+  static AccelCounters c;      // constructs the registry first...
   static CountersGuard guard;  // ...so this one is destroyed before it
   return c;
 }
@@ -68,7 +68,8 @@ constexpr int64_t kBatchGrain = 1024;
 RTCIntersectContext make_context(bool coherent) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  ctx.flags =
+      coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   return ctx;
 }
 
@@ -88,13 +89,25 @@ thread_local StreamScratch t_stream;
 
 }  // namespace
 
-void count_single_ray() { t_counts.add(t_counts.rays); }
-void count_single_shadow_ray() { t_counts.add(t_counts.shadow_rays); }
-void count_single_invalid_ray() { t_counts.add(t_counts.invalid); }
-void count_single_point_query() { t_counts.add(t_counts.point_queries); }
-void count_single_rays(int64_t n) { t_counts.add(t_counts.rays, n); }
+void count_single_ray() {
+  t_counts.add(t_counts.rays);
+}
+void count_single_shadow_ray() {
+  t_counts.add(t_counts.shadow_rays);
+}
+void count_single_invalid_ray() {
+  t_counts.add(t_counts.invalid);
+}
+void count_single_point_query() {
+  t_counts.add(t_counts.point_queries);
+}
+void count_single_rays(int64_t n) {
+  t_counts.add(t_counts.rays, n);
+}
 
-void EmbreeScene::flush_thread_counters() { t_counts.flush(); }
+void EmbreeScene::flush_thread_counters() {
+  t_counts.flush();
+}
 
 std::optional<Hit> EmbreeScene::intersect(const Ray& ray) const {
   if (!ray_is_traceable(ray)) {
@@ -107,8 +120,8 @@ std::optional<Hit> EmbreeScene::intersect(const Ray& ray) const {
   init_ray_hit(ray, rh);
   rtcIntersect1(m_impl->top, &ctx, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-  return m_impl->make_hit(rh.ray.tfar, rh.hit.geomID, rh.hit.instID[0], rh.hit.primID, rh.hit.u, rh.hit.v,
-                          Vec3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+  return m_impl->make_hit(rh.ray.tfar, rh.hit.geomID, rh.hit.instID[0], rh.hit.primID, rh.hit.u,
+                          rh.hit.v, Vec3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
 }
 
 bool EmbreeScene::occluded(const Ray& ray) const {
@@ -125,89 +138,95 @@ bool EmbreeScene::occluded(const Ray& ray) const {
   return r.tfar < 0.f;
 }
 
-void EmbreeScene::intersect(std::span<const Ray> rays, std::span<std::optional<Hit>> hits, bool coherent) const {
+void EmbreeScene::intersect(std::span<const Ray> rays, std::span<std::optional<Hit>> hits,
+                            bool coherent) const {
   NR_CHECK(hits.size(), ==, rays.size());
   const Impl& im = *m_impl;
-  const bool packets = im.options.batch_api != BatchApi::Stream;  // Auto: packets (see BatchApi)
+  // Auto: packets for incoherent rays only (see BatchApi for the measurements).
+  const bool packets = im.options.batch_api == BatchApi::Packet ||
+                       (im.options.batch_api == BatchApi::Auto && !coherent);
   std::atomic<int64_t> n_invalid{0};
-  parallel_for(static_cast<int64_t>(rays.size()), kBatchGrain, [&](int64_t begin, int64_t end, int) {
-    RTCIntersectContext ctx = make_context(coherent);
-    int64_t invalid = 0;
-    if (!packets) {
-      // Gather the traceable rays, trace them as one stream, scatter the hits.
-      StreamScratch& s = t_stream;
-      s.ray_hits.resize(static_cast<size_t>(end - begin));
-      s.index.resize(s.ray_hits.size());
-      unsigned m = 0;
-      for (int64_t i = begin; i < end; ++i) {
-        hits[static_cast<size_t>(i)].reset();
-        if (!ray_is_traceable(rays[static_cast<size_t>(i)])) {
-          ++invalid;
-          continue;
-        }
-        init_ray_hit(rays[static_cast<size_t>(i)], s.ray_hits[m]);
-        s.index[m++] = static_cast<uint32_t>(i);
-      }
-      if (m > 0) rtcIntersect1M(im.top, &ctx, s.ray_hits.data(), m, sizeof(RTCRayHit));
-      for (unsigned k = 0; k < m; ++k) {
-        const RTCRayHit& rh = s.ray_hits[k];
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-        hits[s.index[k]] = im.make_hit(rh.ray.tfar, rh.hit.geomID, rh.hit.instID[0], rh.hit.primID, rh.hit.u,
-                                       rh.hit.v, Vec3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
-      }
-    } else {
-      // Packets of 16 with a validity mask; untraceable rays stay masked off.
-      for (int64_t g = begin; g < end; g += 16) {
-        const int n = static_cast<int>(std::min<int64_t>(16, end - g));
-        alignas(64) int valid[16];
-        alignas(64) RTCRayHit16 p;
-        for (int j = 0; j < 16; ++j) {
-          valid[j] = 0;
-          // Inactive lanes still hold a harmless ray.
-          p.ray.org_x[j] = p.ray.org_y[j] = p.ray.org_z[j] = 0.f;
-          p.ray.dir_x[j] = p.ray.dir_y[j] = 0.f;
-          p.ray.dir_z[j] = 1.f;
-          p.ray.tnear[j] = 0.f;
-          p.ray.tfar[j] = -1.f;
-          p.ray.time[j] = 0.f;
-          p.ray.mask[j] = ~0u;
-          p.ray.id[j] = 0;
-          p.ray.flags[j] = 0;
-          p.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
-          p.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
-          if (j >= n) continue;
-          const Ray& r = rays[static_cast<size_t>(g + j)];
-          hits[static_cast<size_t>(g + j)].reset();
-          if (!ray_is_traceable(r)) {
-            ++invalid;
-            continue;
+  parallel_for(
+      static_cast<int64_t>(rays.size()), kBatchGrain, [&](int64_t begin, int64_t end, int) {
+        RTCIntersectContext ctx = make_context(coherent);
+        int64_t invalid = 0;
+        if (!packets) {
+          // Gather the traceable rays, trace them as one stream, scatter the hits.
+          StreamScratch& s = t_stream;
+          s.ray_hits.resize(static_cast<size_t>(end - begin));
+          s.index.resize(s.ray_hits.size());
+          unsigned m = 0;
+          for (int64_t i = begin; i < end; ++i) {
+            hits[static_cast<size_t>(i)].reset();
+            if (!ray_is_traceable(rays[static_cast<size_t>(i)])) {
+              ++invalid;
+              continue;
+            }
+            init_ray_hit(rays[static_cast<size_t>(i)], s.ray_hits[m]);
+            s.index[m++] = static_cast<uint32_t>(i);
           }
-          valid[j] = -1;
-          p.ray.org_x[j] = r.o.x;
-          p.ray.org_y[j] = r.o.y;
-          p.ray.org_z[j] = r.o.z;
-          p.ray.dir_x[j] = r.d.x;
-          p.ray.dir_y[j] = r.d.y;
-          p.ray.dir_z[j] = r.d.z;
-          p.ray.tnear[j] = r.tmin;
-          p.ray.tfar[j] = r.tmax;
+          if (m > 0) rtcIntersect1M(im.top, &ctx, s.ray_hits.data(), m, sizeof(RTCRayHit));
+          for (unsigned k = 0; k < m; ++k) {
+            const RTCRayHit& rh = s.ray_hits[k];
+            if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+            hits[s.index[k]] =
+                im.make_hit(rh.ray.tfar, rh.hit.geomID, rh.hit.instID[0], rh.hit.primID, rh.hit.u,
+                            rh.hit.v, Vec3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+          }
+        } else {
+          // Packets of 16 with a validity mask; untraceable rays stay masked off.
+          for (int64_t g = begin; g < end; g += 16) {
+            const int n = static_cast<int>(std::min<int64_t>(16, end - g));
+            alignas(64) int valid[16];
+            alignas(64) RTCRayHit16 p;
+            for (int j = 0; j < 16; ++j) {
+              valid[j] = 0;
+              // Inactive lanes still hold a harmless ray.
+              p.ray.org_x[j] = p.ray.org_y[j] = p.ray.org_z[j] = 0.f;
+              p.ray.dir_x[j] = p.ray.dir_y[j] = 0.f;
+              p.ray.dir_z[j] = 1.f;
+              p.ray.tnear[j] = 0.f;
+              p.ray.tfar[j] = -1.f;
+              p.ray.time[j] = 0.f;
+              p.ray.mask[j] = ~0u;
+              p.ray.id[j] = 0;
+              p.ray.flags[j] = 0;
+              p.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+              p.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
+              if (j >= n) continue;
+              const Ray& r = rays[static_cast<size_t>(g + j)];
+              hits[static_cast<size_t>(g + j)].reset();
+              if (!ray_is_traceable(r)) {
+                ++invalid;
+                continue;
+              }
+              valid[j] = -1;
+              p.ray.org_x[j] = r.o.x;
+              p.ray.org_y[j] = r.o.y;
+              p.ray.org_z[j] = r.o.z;
+              p.ray.dir_x[j] = r.d.x;
+              p.ray.dir_y[j] = r.d.y;
+              p.ray.dir_z[j] = r.d.z;
+              p.ray.tnear[j] = r.tmin;
+              p.ray.tfar[j] = r.tmax;
+            }
+            rtcIntersect16(valid, im.top, &ctx, &p);
+            for (int j = 0; j < n; ++j) {
+              if (!valid[j] || p.hit.geomID[j] == RTC_INVALID_GEOMETRY_ID) continue;
+              hits[static_cast<size_t>(g + j)] = im.make_hit(
+                  p.ray.tfar[j], p.hit.geomID[j], p.hit.instID[0][j], p.hit.primID[j], p.hit.u[j],
+                  p.hit.v[j], Vec3f(p.hit.Ng_x[j], p.hit.Ng_y[j], p.hit.Ng_z[j]));
+            }
+          }
         }
-        rtcIntersect16(valid, im.top, &ctx, &p);
-        for (int j = 0; j < n; ++j) {
-          if (!valid[j] || p.hit.geomID[j] == RTC_INVALID_GEOMETRY_ID) continue;
-          hits[static_cast<size_t>(g + j)] =
-              im.make_hit(p.ray.tfar[j], p.hit.geomID[j], p.hit.instID[0][j], p.hit.primID[j], p.hit.u[j],
-                          p.hit.v[j], Vec3f(p.hit.Ng_x[j], p.hit.Ng_y[j], p.hit.Ng_z[j]));
-        }
-      }
-    }
-    if (invalid) n_invalid.fetch_add(invalid, std::memory_order_relaxed);
-  });
+        if (invalid) n_invalid.fetch_add(invalid, std::memory_order_relaxed);
+      });
   counters().rays.add(static_cast<int64_t>(rays.size()) - n_invalid.load());
   if (n_invalid.load()) counters().invalid_rays.add(n_invalid.load());
 }
 
-void EmbreeScene::occluded(std::span<const Ray> rays, std::span<uint8_t> occluded, bool coherent) const {
+void EmbreeScene::occluded(std::span<const Ray> rays, std::span<uint8_t> occluded,
+                           bool coherent) const {
   NR_CHECK(occluded.size(), ==, rays.size());
   const Impl& im = *m_impl;
   std::atomic<int64_t> n_invalid{0};
@@ -216,65 +235,67 @@ void EmbreeScene::occluded(std::span<const Ray> rays, std::span<uint8_t> occlude
   // hint, so packets drop it there; the stream API is not affected.
   const bool packets = im.options.batch_api == BatchApi::Packet;  // Auto: the stream API
   const bool packet_coherent = coherent && im.n_instanced == 0;
-  parallel_for(static_cast<int64_t>(rays.size()), kBatchGrain, [&](int64_t begin, int64_t end, int) {
-    RTCIntersectContext ctx = make_context(packets ? packet_coherent : coherent);
-    int64_t invalid = 0;
-    if (!packets) {
-      StreamScratch& s = t_stream;
-      s.rays.resize(static_cast<size_t>(end - begin));
-      s.index.resize(s.rays.size());
-      unsigned m = 0;
-      for (int64_t i = begin; i < end; ++i) {
-        occluded[static_cast<size_t>(i)] = 0;
-        if (!ray_is_traceable(rays[static_cast<size_t>(i)])) {
-          ++invalid;
-          continue;
-        }
-        to_embree_ray(rays[static_cast<size_t>(i)], s.rays[m]);
-        s.index[m++] = static_cast<uint32_t>(i);
-      }
-      if (m > 0) rtcOccluded1M(im.top, &ctx, s.rays.data(), m, sizeof(RTCRay));
-      for (unsigned k = 0; k < m; ++k) occluded[s.index[k]] = s.rays[k].tfar < 0.f ? 1 : 0;
-    } else {
-      for (int64_t g = begin; g < end; g += 16) {
-        const int n = static_cast<int>(std::min<int64_t>(16, end - g));
-        alignas(64) int valid[16];
-        alignas(64) RTCRay16 p;
-        for (int j = 0; j < 16; ++j) {
-          valid[j] = 0;
-          p.org_x[j] = p.org_y[j] = p.org_z[j] = 0.f;
-          p.dir_x[j] = p.dir_y[j] = 0.f;
-          p.dir_z[j] = 1.f;
-          p.tnear[j] = 0.f;
-          p.tfar[j] = -1.f;
-          p.time[j] = 0.f;
-          p.mask[j] = ~0u;
-          p.id[j] = 0;
-          p.flags[j] = 0;
-          if (j >= n) continue;
-          const Ray& r = rays[static_cast<size_t>(g + j)];
-          occluded[static_cast<size_t>(g + j)] = 0;
-          if (!ray_is_traceable(r)) {
-            ++invalid;
-            continue;
-          }
-          valid[j] = -1;
-          p.org_x[j] = r.o.x;
-          p.org_y[j] = r.o.y;
-          p.org_z[j] = r.o.z;
-          p.dir_x[j] = r.d.x;
-          p.dir_y[j] = r.d.y;
-          p.dir_z[j] = r.d.z;
-          p.tnear[j] = r.tmin;
-          p.tfar[j] = r.tmax;
-        }
-        rtcOccluded16(valid, im.top, &ctx, &p);
-        for (int j = 0; j < n; ++j)
-          if (valid[j] && p.tfar[j] < 0.f) occluded[static_cast<size_t>(g + j)] = 1;
-      }
-    }
-    if (invalid) n_invalid.fetch_add(invalid, std::memory_order_relaxed);
-  });
+  parallel_for(static_cast<int64_t>(rays.size()), kBatchGrain,
+               [&](int64_t begin, int64_t end, int) {
+                 RTCIntersectContext ctx = make_context(packets ? packet_coherent : coherent);
+                 int64_t invalid = 0;
+                 if (!packets) {
+                   StreamScratch& s = t_stream;
+                   s.rays.resize(static_cast<size_t>(end - begin));
+                   s.index.resize(s.rays.size());
+                   unsigned m = 0;
+                   for (int64_t i = begin; i < end; ++i) {
+                     occluded[static_cast<size_t>(i)] = 0;
+                     if (!ray_is_traceable(rays[static_cast<size_t>(i)])) {
+                       ++invalid;
+                       continue;
+                     }
+                     to_embree_ray(rays[static_cast<size_t>(i)], s.rays[m]);
+                     s.index[m++] = static_cast<uint32_t>(i);
+                   }
+                   if (m > 0) rtcOccluded1M(im.top, &ctx, s.rays.data(), m, sizeof(RTCRay));
+                   for (unsigned k = 0; k < m; ++k)
+                     occluded[s.index[k]] = s.rays[k].tfar < 0.f ? 1 : 0;
+                 } else {
+                   for (int64_t g = begin; g < end; g += 16) {
+                     const int n = static_cast<int>(std::min<int64_t>(16, end - g));
+                     alignas(64) int valid[16];
+                     alignas(64) RTCRay16 p;
+                     for (int j = 0; j < 16; ++j) {
+                       valid[j] = 0;
+                       p.org_x[j] = p.org_y[j] = p.org_z[j] = 0.f;
+                       p.dir_x[j] = p.dir_y[j] = 0.f;
+                       p.dir_z[j] = 1.f;
+                       p.tnear[j] = 0.f;
+                       p.tfar[j] = -1.f;
+                       p.time[j] = 0.f;
+                       p.mask[j] = ~0u;
+                       p.id[j] = 0;
+                       p.flags[j] = 0;
+                       if (j >= n) continue;
+                       const Ray& r = rays[static_cast<size_t>(g + j)];
+                       occluded[static_cast<size_t>(g + j)] = 0;
+                       if (!ray_is_traceable(r)) {
+                         ++invalid;
+                         continue;
+                       }
+                       valid[j] = -1;
+                       p.org_x[j] = r.o.x;
+                       p.org_y[j] = r.o.y;
+                       p.org_z[j] = r.o.z;
+                       p.dir_x[j] = r.d.x;
+                       p.dir_y[j] = r.d.y;
+                       p.dir_z[j] = r.d.z;
+                       p.tnear[j] = r.tmin;
+                       p.tfar[j] = r.tmax;
+                     }
+                     rtcOccluded16(valid, im.top, &ctx, &p);
+                     for (int j = 0; j < n; ++j)
+                       if (valid[j] && p.tfar[j] < 0.f) occluded[static_cast<size_t>(g + j)] = 1;
+                   }
+                 }
+                 if (invalid) n_invalid.fetch_add(invalid, std::memory_order_relaxed);
+               });
   counters().shadow_rays.add(static_cast<int64_t>(rays.size()) - n_invalid.load());
   if (n_invalid.load()) counters().invalid_rays.add(n_invalid.load());
 }

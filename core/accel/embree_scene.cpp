@@ -14,20 +14,26 @@ namespace {
 
 RTCBuildQuality embree_quality(BuildQuality q) {
   switch (q) {
-    case BuildQuality::Low: return RTC_BUILD_QUALITY_LOW;
-    case BuildQuality::Medium: return RTC_BUILD_QUALITY_MEDIUM;
-    case BuildQuality::High: return RTC_BUILD_QUALITY_HIGH;
+    case BuildQuality::Low:
+      return RTC_BUILD_QUALITY_LOW;
+    case BuildQuality::Medium:
+      return RTC_BUILD_QUALITY_MEDIUM;
+    case BuildQuality::High:
+      return RTC_BUILD_QUALITY_HIGH;
   }
   return RTC_BUILD_QUALITY_MEDIUM;
 }
 
 /// Throws InputError for what would make Embree read out of bounds or produce NaN hits.
 void validate_for_embree(const Scene& scene) {
-  auto fail = [&](const std::string& msg) { throw InputError(scene.source.empty() ? scene.name : scene.source, msg); };
+  auto fail = [&](const std::string& msg) {
+    throw InputError(scene.source.empty() ? scene.name : scene.source, msg);
+  };
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const Instance& inst = scene.instances[i];
     if (inst.mesh < 0 || static_cast<size_t>(inst.mesh) >= scene.meshes.size())
-      fail(format("instance {} ('{}') refers to mesh {} of {}", i, inst.name, inst.mesh, scene.meshes.size()));
+      fail(format("instance {} ('{}') refers to mesh {} of {}", i, inst.name, inst.mesh,
+                  scene.meshes.size()));
     if (!inst.world_from_object.matrix().is_finite())
       fail(format("instance {} ('{}') has a transform that is not finite", i, inst.name));
   }
@@ -35,11 +41,13 @@ void validate_for_embree(const Scene& scene) {
     const size_t nv = m.positions.size();
     for (size_t i = 0; i < nv; ++i)
       if (!is_finite(m.positions[i]))
-        fail(format("mesh '{}': vertex {} has a NaN or infinite position {}", m.name, i, m.positions[i]));
+        fail(format("mesh '{}': vertex {} has a NaN or infinite position {}", m.name, i,
+                    m.positions[i]));
     for (size_t i = 0; i < m.triangles.size(); ++i) {
       const Vec3u& t = m.triangles[i];
       if (t.x >= nv || t.y >= nv || t.z >= nv)
-        fail(format("mesh '{}': triangle {} refers to vertex {} of {}", m.name, i, std::max({t.x, t.y, t.z}), nv));
+        fail(format("mesh '{}': triangle {} refers to vertex {} of {}", m.name, i,
+                    std::max({t.x, t.y, t.z}), nv));
     }
     if (!m.normals.empty() && m.normals.size() != nv)
       fail(format("mesh '{}' has {} normals for {} vertices", m.name, m.normals.size(), nv));
@@ -59,7 +67,8 @@ GeometryRecord make_geometry(std::vector<Vec3f> positions, const std::vector<Vec
     const Vec3f n = cross(g.positions[t.y] - g.positions[t.x], g.positions[t.z] - g.positions[t.x]);
     // Zero area (repeated or collinear vertices, or edges too short for float) gives no hit
     // and no normal; an overflowing cross product would give NaN ones. Embree never sees them.
-    const bool degenerate = !(length_squared(n) > 0) || !is_finite(n) || !std::isfinite(length_squared(n));
+    const bool degenerate =
+        !(length_squared(n) > 0) || !is_finite(n) || !std::isfinite(length_squared(n));
     if (degenerate) {
       if (g.prim_to_triangle.empty())
         for (size_t j = 0; j < i; ++j) g.prim_to_triangle.push_back(static_cast<uint32_t>(j));
@@ -75,12 +84,13 @@ GeometryRecord make_geometry(std::vector<Vec3f> positions, const std::vector<Vec
 }
 
 /// An Embree triangle geometry reading `g`'s buffers in place.
-RTCGeometry make_triangle_geometry(const EmbreeDevice& device, const GeometryRecord& g, RTCBuildQuality quality) {
+RTCGeometry make_triangle_geometry(const EmbreeDevice& device, const GeometryRecord& g,
+                                   RTCBuildQuality quality) {
   RTCGeometry geom = rtcNewGeometry(device.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, g.positions.data(), 0,
-                             sizeof(Vec3f), g.positions.size() - 1);
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, g.indices.data(), 0, sizeof(Vec3u),
-                             g.triangle_count());
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, g.positions.data(),
+                             0, sizeof(Vec3f), g.positions.size() - 1);
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, g.indices.data(), 0,
+                             sizeof(Vec3u), g.triangle_count());
   rtcSetGeometryBuildQuality(geom, quality);
   rtcCommitGeometry(geom);
   device.throw_if_error("creating a triangle geometry");
@@ -103,7 +113,8 @@ EmbreeScene::Impl::~Impl() {
     if (s) rtcReleaseScene(s);
 }
 
-EmbreeScene::EmbreeScene(const Scene& scene, const AccelOptions& options, std::shared_ptr<EmbreeDevice> device)
+EmbreeScene::EmbreeScene(const Scene& scene, const AccelOptions& options,
+                         std::shared_ptr<EmbreeDevice> device)
     : m_impl(std::make_unique<Impl>()) {
   Stopwatch watch;
   Impl& im = *m_impl;
@@ -132,12 +143,14 @@ EmbreeScene::EmbreeScene(const Scene& scene, const AccelOptions& options, std::s
     const Mesh& mesh = im.meshes[inst.mesh];
     const float det = src.world_from_object.matrix().linear().determinant();
     // A singular transform flattens the mesh: baked, all its triangles are degenerate.
-    const bool instanced = options.instancing == InstancingMode::Auto && uses[inst.mesh] > 1 && det != 0.f;
+    const bool instanced =
+        options.instancing == InstancingMode::Auto && uses[inst.mesh] > 1 && det != 0.f;
     const auto geom_id = static_cast<unsigned>(i);
     if (!instanced) {
       std::vector<Vec3f> world(mesh.positions.size());
       for (size_t v = 0; v < world.size(); ++v)
-        world[v] = inst.identity ? mesh.positions[v] : src.world_from_object.point(mesh.positions[v]);
+        world[v] =
+            inst.identity ? mesh.positions[v] : src.world_from_object.point(mesh.positions[v]);
       im.geometries.push_back(make_geometry(std::move(world), mesh.triangles));
       inst.geometry = static_cast<int>(im.geometries.size() - 1);
       inst.baked = true;
@@ -192,7 +205,8 @@ EmbreeScene::EmbreeScene(const Scene& scene, const AccelOptions& options, std::s
   RTCBounds b;
   rtcGetSceneBounds(im.top, &b);
   if (im.n_triangles > 0) {
-    im.bounds = Bounds3f(Vec3f(b.lower_x, b.lower_y, b.lower_z), Vec3f(b.upper_x, b.upper_y, b.upper_z));
+    im.bounds =
+        Bounds3f(Vec3f(b.lower_x, b.lower_y, b.lower_z), Vec3f(b.upper_x, b.upper_y, b.upper_z));
     im.extent = length(im.bounds.diagonal());
   }
   if (im.n_degenerate > 0) {
@@ -207,25 +221,45 @@ EmbreeScene::~EmbreeScene() = default;
 EmbreeScene::EmbreeScene(EmbreeScene&&) noexcept = default;
 EmbreeScene& EmbreeScene::operator=(EmbreeScene&&) noexcept = default;
 
-const AccelOptions& EmbreeScene::options() const { return m_impl->options; }
-void EmbreeScene::set_batch_api(BatchApi api) { m_impl->options.batch_api = api; }
-const EmbreeDevice& EmbreeScene::device() const { return *m_impl->device; }
-Bounds3f EmbreeScene::bounds() const { return m_impl->bounds; }
-size_t EmbreeScene::triangle_count() const { return m_impl->n_triangles; }
-size_t EmbreeScene::degenerate_triangle_count() const { return m_impl->n_degenerate; }
-size_t EmbreeScene::baked_instance_count() const { return m_impl->n_baked; }
-size_t EmbreeScene::instanced_instance_count() const { return m_impl->n_instanced; }
-double EmbreeScene::build_seconds() const { return m_impl->build_seconds; }
+const AccelOptions& EmbreeScene::options() const {
+  return m_impl->options;
+}
+void EmbreeScene::set_batch_api(BatchApi api) {
+  m_impl->options.batch_api = api;
+}
+const EmbreeDevice& EmbreeScene::device() const {
+  return *m_impl->device;
+}
+Bounds3f EmbreeScene::bounds() const {
+  return m_impl->bounds;
+}
+size_t EmbreeScene::triangle_count() const {
+  return m_impl->n_triangles;
+}
+size_t EmbreeScene::degenerate_triangle_count() const {
+  return m_impl->n_degenerate;
+}
+size_t EmbreeScene::baked_instance_count() const {
+  return m_impl->n_baked;
+}
+size_t EmbreeScene::instanced_instance_count() const {
+  return m_impl->n_instanced;
+}
+double EmbreeScene::build_seconds() const {
+  return m_impl->build_seconds;
+}
 
 std::string EmbreeScene::to_string() const {
   const Impl& im = *m_impl;
-  return format("EmbreeScene({} triangles, {} baked and {} instanced instances, {} degenerate skipped, {}, "
-                "built in {:.3f} s)",
-                im.n_triangles, im.n_baked, im.n_instanced, im.n_degenerate, im.options.to_string(),
-                im.build_seconds);
+  return format(
+      "EmbreeScene({} triangles, {} baked and {} instanced instances, {} degenerate skipped, {}, "
+      "built in {:.3f} s)",
+      im.n_triangles, im.n_baked, im.n_instanced, im.n_degenerate, im.options.to_string(),
+      im.build_seconds);
 }
 
-// --- Hit conversion -------------------------------------------------------------------------------
+// --- Hit conversion
+// -------------------------------------------------------------------------------
 
 Vec3f EmbreeScene::Impl::world_normal(const InstanceRecord& inst, const Vec3f& ng) const {
   // Normals transform with the inverse transpose; for baked geometry Ng is already world space.
@@ -249,8 +283,8 @@ void EmbreeScene::Impl::world_triangle(uint32_t instance, uint32_t triangle, Vec
     out[k] = inst.baked ? g.positions[idx[k]] : inst.world_from_object.point(g.positions[idx[k]]);
 }
 
-Hit EmbreeScene::Impl::make_hit(float t, unsigned geom_id, unsigned inst_id, unsigned prim_id, float u, float v,
-                                const Vec3f& ng) const {
+Hit EmbreeScene::Impl::make_hit(float t, unsigned geom_id, unsigned inst_id, unsigned prim_id,
+                                float u, float v, const Vec3f& ng) const {
   Hit h;
   h.t = t;
   h.instance = instance_of(geom_id, inst_id);

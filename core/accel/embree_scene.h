@@ -75,9 +75,11 @@ class EmbreeScene {
   /// intersect() for every ray, in parallel on num_threads() threads, through
   /// options().batch_api. `coherent` tells Embree the rays are similar (camera rays in tile
   /// order); it never changes results. hits.size() must equal rays.size().
-  void intersect(std::span<const Ray> rays, std::span<std::optional<Hit>> hits, bool coherent = false) const;
+  void intersect(std::span<const Ray> rays, std::span<std::optional<Hit>> hits,
+                 bool coherent = false) const;
   /// occluded() for every ray: occluded[i] is 1 or 0. Sizes must match.
-  void occluded(std::span<const Ray> rays, std::span<uint8_t> occluded, bool coherent = false) const;
+  void occluded(std::span<const Ray> rays, std::span<uint8_t> occluded,
+                bool coherent = false) const;
   /// Adds the calling thread's buffered single-ray counts to the named counters now.
   static void flush_thread_counters();
 

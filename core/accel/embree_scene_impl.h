@@ -2,10 +2,10 @@
 // only header that includes Embree's.
 #pragma once
 
-#include <embree3/rtcore.h>
-
 #include <memory>
 #include <vector>
+
+#include <embree3/rtcore.h>
 
 #include "core/accel/embree_device.h"
 #include "core/accel/embree_scene.h"
@@ -30,8 +30,8 @@ struct GeometryRecord {
 /// One Scene instance as built.
 struct InstanceRecord {
   uint32_t mesh = 0;
-  int geometry = -1;   ///< index into Impl::geometries; -1 when nothing was built
-  bool baked = true;   ///< world-space vertices; otherwise an Embree instance of a prototype
+  int geometry = -1;     ///< index into Impl::geometries; -1 when nothing was built
+  bool baked = true;     ///< world-space vertices; otherwise an Embree instance of a prototype
   bool identity = true;  ///< world_from_object is the identity
   Transform world_from_object;
   /// +1, or -1 for a baked mirroring instance: Embree's Ng is the cross product of the
@@ -104,6 +104,8 @@ inline void to_embree_ray(const Ray& r, RTCRay& out) {
 
 /// Rays Embree may see: finite, non-zero direction, 0 <= tmin <= tmax (tmax may be +inf).
 /// Embree is built without invalid-ray filtering, so anything else is undefined behaviour.
-inline bool ray_is_traceable(const Ray& r) { return r.is_valid() && r.tmin >= 0.f && std::isfinite(r.tmin); }
+inline bool ray_is_traceable(const Ray& r) {
+  return r.is_valid() && r.tmin >= 0.f && std::isfinite(r.tmin);
+}
 
 }  // namespace nrlab

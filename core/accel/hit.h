@@ -31,14 +31,14 @@ struct SurfaceInteraction {
   /// [p - p_error, p + p_error]. Includes the margin Embree's own intersector needs (see
   /// EmbreeScene::interaction()).
   Vec3f p_error;
-  Vec3f n;          ///< unit geometric normal (same orientation as Hit::normal)
-  Vec3f shading_n;  ///< unit interpolated vertex normal in n's hemisphere, or n
-  Vec2f uv;         ///< texture coordinates, or the barycentrics (u, v) when the mesh has none
-  Vec3f wo;         ///< unit direction towards the ray origin (-d normalized)
-  float t = 0;      ///< the hit's ray parameter
-  int material = -1;      ///< index into Scene::materials
-  uint32_t instance = 0;  ///< index into Scene::instances
-  uint32_t triangle = 0;  ///< index into the mesh's triangles
+  Vec3f n;            ///< unit geometric normal (same orientation as Hit::normal)
+  Vec3f shading_n;    ///< unit interpolated vertex normal in n's hemisphere, or n
+  Vec2f uv;           ///< texture coordinates, or the barycentrics (u, v) when the mesh has none
+  Vec3f wo;           ///< unit direction towards the ray origin (-d normalized)
+  float t = 0;        ///< the hit's ray parameter
+  int material = -1;  ///< index into Scene::materials
+  uint32_t instance = 0;   ///< index into Scene::instances
+  uint32_t triangle = 0;   ///< index into the mesh's triangles
   bool front_face = true;  ///< the ray arrived from the side n points to (dot(d, n) < 0)
 
   std::string to_string() const;

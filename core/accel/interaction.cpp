@@ -85,7 +85,8 @@ SurfaceInteraction EmbreeScene::interaction(const Ray& ray, const Hit& hit) cons
   si.n = hit.normal;
   si.shading_n = si.n;
   if (!mesh.normals.empty()) {
-    const Vec3f ns_obj = mesh.normals[tri.x] * b0 + mesh.normals[tri.y] * b1 + mesh.normals[tri.z] * b2;
+    const Vec3f ns_obj =
+        mesh.normals[tri.x] * b0 + mesh.normals[tri.y] * b1 + mesh.normals[tri.z] * b2;
     Vec3f ns = inst.identity ? ns_obj : inst.world_from_object.normal(ns_obj);
     const float m = max_component(abs(ns));
     if (m > 0 && std::isfinite(m)) {
@@ -97,7 +98,8 @@ SurfaceInteraction EmbreeScene::interaction(const Ray& ray, const Hit& hit) cons
   }
 
   // 5. Texture coordinates, facing, outgoing direction.
-  si.uv = mesh.uvs.empty() ? Vec2f(b1, b2) : mesh.uvs[tri.x] * b0 + mesh.uvs[tri.y] * b1 + mesh.uvs[tri.z] * b2;
+  si.uv = mesh.uvs.empty() ? Vec2f(b1, b2)
+                           : mesh.uvs[tri.x] * b0 + mesh.uvs[tri.y] * b1 + mesh.uvs[tri.z] * b2;
   si.front_face = dot(ray.d, si.n) < 0.f;
   const float m = max_component(abs(ray.d));
   si.wo = m > 0 && std::isfinite(m) ? -normalize(ray.d / m) : Vec3f(0.f);
@@ -138,20 +140,24 @@ Ray spawn_ray_to(const SurfaceInteraction& from, const SurfaceInteraction& to) {
   return Ray{o, target - o, 0.f, 1.f - kShadowEpsilon};
 }
 
-// --- Printing --------------------------------------------------------------------------------------
+// --- Printing
+// --------------------------------------------------------------------------------------
 
 std::string Hit::to_string() const {
-  return format("Hit(t {}, instance {}, triangle {}, uv ({}, {}), normal {})", t, instance, triangle, u, v, normal);
+  return format("Hit(t {}, instance {}, triangle {}, uv ({}, {}), normal {})", t, instance,
+                triangle, u, v, normal);
 }
 
 std::string SurfaceInteraction::to_string() const {
-  return format("SurfaceInteraction(p {} +- {}, n {}, shading_n {}, uv {}, material {}, instance {}, triangle {}, {})",
-                p, p_error, n, shading_n, uv, material, instance, triangle, front_face ? "front" : "back");
+  return format(
+      "SurfaceInteraction(p {} +- {}, n {}, shading_n {}, uv {}, material {}, instance {}, "
+      "triangle {}, {})",
+      p, p_error, n, shading_n, uv, material, instance, triangle, front_face ? "front" : "back");
 }
 
 std::string ClosestPoint::to_string() const {
-  return format("ClosestPoint(distance {}, point {}, instance {}, triangle {}, barycentrics {})", distance, point,
-                instance, triangle, barycentrics);
+  return format("ClosestPoint(distance {}, point {}, instance {}, triangle {}, barycentrics {})",
+                distance, point, instance, triangle, barycentrics);
 }
 
 }  // namespace nrlab

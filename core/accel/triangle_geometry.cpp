@@ -21,7 +21,8 @@ TrianglePoint closest_on_edges(const Vec3d& p, const Vec3d& a, const Vec3d& b, c
   const Vec3d q_ab = closest_point_on_segment(p, a, b, &s_ab);
   const Vec3d q_ac = closest_point_on_segment(p, a, c, &s_ac);
   const Vec3d q_bc = closest_point_on_segment(p, b, c, &s_bc);
-  const double d_ab = length_squared(p - q_ab), d_ac = length_squared(p - q_ac), d_bc = length_squared(p - q_bc);
+  const double d_ab = length_squared(p - q_ab), d_ac = length_squared(p - q_ac),
+               d_bc = length_squared(p - q_bc);
   if (d_ab <= d_ac && d_ab <= d_bc) return {q_ab, s_ab, 0.0};
   if (d_ac <= d_bc) return {q_ac, 0.0, s_ac};
   return {q_bc, 1.0 - s_bc, s_bc};
@@ -29,7 +30,8 @@ TrianglePoint closest_on_edges(const Vec3d& p, const Vec3d& a, const Vec3d& b, c
 
 }  // namespace
 
-TrianglePoint closest_point_on_triangle(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+TrianglePoint closest_point_on_triangle(const Vec3d& p, const Vec3d& a, const Vec3d& b,
+                                        const Vec3d& c) {
   const Vec3d ab = b - a, ac = c - a;
   if (length_squared(cross(ab, ac)) == 0) return closest_on_edges(p, a, b, c);
 
@@ -71,7 +73,8 @@ TrianglePoint closest_point_on_triangle(const Vec3d& p, const Vec3d& a, const Ve
   return {a + ab * u + ac * v, u, v};
 }
 
-double triangle_solid_angle(const Vec3d& p, const Vec3d& a_in, const Vec3d& b_in, const Vec3d& c_in) {
+double triangle_solid_angle(const Vec3d& p, const Vec3d& a_in, const Vec3d& b_in,
+                            const Vec3d& c_in) {
   const Vec3d a = a_in - p, b = b_in - p, c = c_in - p;
   const double det = dot(a, cross(b, c));
   // In-plane filter: the triple product of exact inputs is accurate to (7 + 56 eps) eps times

@@ -16,7 +16,8 @@ struct TrianglePoint {
 
 /// The point of the closed triangle (a, b, c) closest to `p`. Degenerate triangles (zero
 /// area: repeated or collinear vertices) are handled as the union of their edges.
-TrianglePoint closest_point_on_triangle(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c);
+TrianglePoint closest_point_on_triangle(const Vec3d& p, const Vec3d& a, const Vec3d& b,
+                                        const Vec3d& c);
 
 /// The point of the segment [a, b] closest to `p`, as a + s (b - a) with s in [0, 1] (s = 0
 /// when a == b).
@@ -30,6 +31,8 @@ Vec3d closest_point_on_segment(const Vec3d& p, const Vec3d& a, const Vec3d& b, d
 double triangle_solid_angle(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c);
 
 /// Vec3f -> Vec3d.
-inline Vec3d to_double(const Vec3f& v) { return {v.x, v.y, v.z}; }
+inline Vec3d to_double(const Vec3f& v) {
+  return {v.x, v.y, v.z};
+}
 
 }  // namespace nrlab

@@ -26,11 +26,13 @@ double winding_number(const Mesh& mesh, const Transform& world_from_object, cons
   std::vector<Vec3d> world;
   if (!identity) {
     world.resize(mesh.positions.size());
-    for (size_t i = 0; i < world.size(); ++i) world[i] = transform_point_d(world_from_object.matrix(), mesh.positions[i]);
+    for (size_t i = 0; i < world.size(); ++i)
+      world[i] = transform_point_d(world_from_object.matrix(), mesh.positions[i]);
   }
   auto vertex = [&](uint32_t i) { return identity ? to_double(mesh.positions[i]) : world[i]; };
   double sum = 0;
-  for (const Vec3u& t : mesh.triangles) sum += triangle_solid_angle(q, vertex(t.x), vertex(t.y), vertex(t.z));
+  for (const Vec3u& t : mesh.triangles)
+    sum += triangle_solid_angle(q, vertex(t.x), vertex(t.y), vertex(t.z));
   // A mirroring transform reverses every triangle's winding in world space; the mesh's
   // orientation (and so the sign inside) is kept, as for normals.
   const double orientation = world_from_object.swaps_handedness() ? -1.0 : 1.0;

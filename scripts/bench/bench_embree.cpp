@@ -19,7 +19,8 @@ namespace nrlab {
 
 namespace {
 
-// --- Procedural geometry --------------------------------------------------------------------------
+// --- Procedural geometry
+// --------------------------------------------------------------------------
 
 /// Terrain height: broad hills plus fine ripples, so the fine tessellation matters.
 float terrain_height(float x, float z) {
@@ -51,7 +52,8 @@ Mesh make_terrain(int n, float half) {
   m.triangles.reserve(2 * static_cast<size_t>(n) * n);
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < n; ++i) {
-      const auto a = static_cast<uint32_t>(j * (n + 1) + i), b = a + 1, c = a + static_cast<uint32_t>(n + 1), d = c + 1;
+      const auto a = static_cast<uint32_t>(j * (n + 1) + i), b = a + 1,
+                 c = a + static_cast<uint32_t>(n + 1), d = c + 1;
       // Counter-clockwise seen from above (+y).
       m.triangles.push_back({a, c, d});
       m.triangles.push_back({a, d, b});
@@ -69,7 +71,8 @@ Mesh make_rock(int n_lat, int n_lon, float bumpiness) {
     const float theta = kPi * static_cast<float>(i) / n_lat;
     for (int j = 0; j <= n_lon; ++j) {
       const float phi = 2 * kPi * static_cast<float>(j % n_lon) / n_lon;
-      const Vec3f d(std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi));
+      const Vec3f d(std::sin(theta) * std::cos(phi), std::cos(theta),
+                    std::sin(theta) * std::sin(phi));
       const float r = 1.f + bumpiness * std::sin(5 * theta) * std::cos(3 * phi + 1.f);
       m.positions.push_back(d * r);
       m.normals.push_back(d);
@@ -93,9 +96,12 @@ uint64_t mix(uint64_t z) {
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
   return z ^ (z >> 31);
 }
-float to_unit(uint64_t bits) { return static_cast<float>(bits >> 40) * 0x1p-24f; }
+float to_unit(uint64_t bits) {
+  return static_cast<float>(bits >> 40) * 0x1p-24f;
+}
 
-// --- Measurement ----------------------------------------------------------------------------------
+// --- Measurement
+// ----------------------------------------------------------------------------------
 
 struct Throughput {
   double best = 0, median = 0;  ///< Mrays/s of wall-clock time
@@ -125,7 +131,8 @@ Throughput measure(int repetitions, size_t n_rays, const F& pass) {
   std::sort(seconds.begin(), seconds.end());
   std::sort(cpu_seconds.begin(), cpu_seconds.end());
   const double n = static_cast<double>(n_rays) * 1e-6;
-  return {n / seconds.front(), n / seconds[seconds.size() / 2], n / std::max(1e-9, cpu_seconds.front())};
+  return {n / seconds.front(), n / seconds[seconds.size() / 2],
+          n / std::max(1e-9, cpu_seconds.front())};
 }
 
 /// One row: a ray kind through the three APIs.
@@ -154,7 +161,8 @@ std::vector<Ray> camera_rays(const CameraDesc& desc, int width, int height) {
     for (int tx = 0; tx < width; tx += kTile)
       for (int y = ty; y < std::min(height, ty + kTile); ++y)
         for (int x = tx; x < std::min(width, tx + kTile); ++x)
-          rays.push_back(camera.generate_ray(Vec2f(static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f)));
+          rays.push_back(camera.generate_ray(
+              Vec2f(static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f)));
   return rays;
 }
 
@@ -169,14 +177,16 @@ std::vector<Ray> bounce_rays(const EmbreeScene& accel, const std::vector<Ray>& c
     const uint64_t r = mix(seed ^ mix(i));
     const float u1 = to_unit(r), u2 = to_unit(mix(r));
     const float radius = std::sqrt(u1), phi = 2 * kPi * u2;
-    const Vec3f local(radius * std::cos(phi), radius * std::sin(phi), std::sqrt(std::max(0.f, 1 - u1)));
+    const Vec3f local(radius * std::cos(phi), radius * std::sin(phi),
+                      std::sqrt(std::max(0.f, 1 - u1)));
     rays.push_back(spawn_ray(si, Frame::from_z(n).to_world(local)));
   }
   return rays;
 }
 
 /// The three APIs on `rays` (intersect or occluded).
-Row measure_rays(EmbreeScene& accel, const std::vector<Ray>& rays, bool coherent, bool occlusion, int repetitions) {
+Row measure_rays(EmbreeScene& accel, const std::vector<Ray>& rays, bool coherent, bool occlusion,
+                 int repetitions) {
   Row row;
   row.n_rays = rays.size();
   std::vector<std::optional<Hit>> hits(rays.size());
@@ -195,7 +205,8 @@ Row measure_rays(EmbreeScene& accel, const std::vector<Ray>& rays, bool coherent
   });
   size_t n_hit = 0;
   for (size_t i = 0; i < rays.size(); ++i) n_hit += occlusion ? occluded[i] : (hits[i] ? 1 : 0);
-  row.hit_fraction = rays.empty() ? 0 : static_cast<double>(n_hit) / static_cast<double>(rays.size());
+  row.hit_fraction =
+      rays.empty() ? 0 : static_cast<double>(n_hit) / static_cast<double>(rays.size());
   for (BatchApi api : {BatchApi::Stream, BatchApi::Packet}) {
     accel.set_batch_api(api);
     Throughput t = measure(repetitions, rays.size(), [&] {
@@ -210,7 +221,9 @@ Row measure_rays(EmbreeScene& accel, const std::vector<Ray>& rays, bool coherent
   return row;
 }
 
-std::string cell(const Throughput& t) { return format("{:>6.2f} / {:>6.2f} ({:>5.2f})", t.best, t.median, t.per_cpu_second); }
+std::string cell(const Throughput& t) {
+  return format("{:>6.2f} / {:>6.2f} ({:>5.2f})", t.best, t.median, t.per_cpu_second);
+}
 
 }  // namespace
 
@@ -228,13 +241,15 @@ Scene make_dense_bench_scene(size_t min_triangles) {
     const uint64_t r = mix(1000 + i);
     const float x = -15.f + 30.f * to_unit(r), z = -15.f + 30.f * to_unit(mix(r));
     const float scale = 0.4f + 0.8f * to_unit(mix(mix(r)));
-    s.instances.push_back(Instance{format("rock{}", i), 0,
-                                   Transform::translate(Vec3f(x, terrain_height(x, z), z)) *
-                                       Transform::rotate(360.f * to_unit(mix(r + 7)), Vec3f(0.3f, 1.f, 0.2f)) *
-                                       Transform::scale(Vec3f(scale, 0.7f * scale, 1.1f * scale))});
+    s.instances.push_back(
+        Instance{format("rock{}", i), 0,
+                 Transform::translate(Vec3f(x, terrain_height(x, z), z)) *
+                     Transform::rotate(360.f * to_unit(mix(r + 7)), Vec3f(0.3f, 1.f, 0.2f)) *
+                     Transform::scale(Vec3f(scale, 0.7f * scale, 1.1f * scale))});
   }
   s.meshes.push_back(make_rock(96, 192, 0.05f));
-  s.instances.push_back(Instance{"boulder", 1, Transform::translate(Vec3f(0.f, 2.f, 0.f)) * Transform::scale(2.5f)});
+  s.instances.push_back(
+      Instance{"boulder", 1, Transform::translate(Vec3f(0.f, 2.f, 0.f)) * Transform::scale(2.5f)});
   size_t object_triangles = n_rocks * s.meshes[0].triangles.size() + s.meshes[1].triangles.size();
   // The terrain takes the rest: 2 n^2 >= remaining triangles.
   const size_t remaining = min_triangles > object_triangles ? min_triangles - object_triangles : 2;
@@ -244,23 +259,31 @@ Scene make_dense_bench_scene(size_t min_triangles) {
   for (auto& m : s.meshes) m.material = 0;
   CameraDesc cam;
   cam.name = "overview";
-  cam.world_from_camera = Transform::look_at(Vec3f(0.f, 9.f, 26.f), Vec3f(0.f, 0.f, 0.f), Vec3f(0.f, 1.f, 0.f));
+  cam.world_from_camera =
+      Transform::look_at(Vec3f(0.f, 9.f, 26.f), Vec3f(0.f, 0.f, 0.f), Vec3f(0.f, 1.f, 0.f));
   cam.fov_y_deg = 45.f;
   s.cameras.push_back(cam);
   return s;
 }
 
 int run_embree_bench(const EmbreeBenchOptions& options) {
-  const int original_threads = num_threads();
+  // The thread count is changed per configuration and restored however the run ends.
+  struct RestoreThreads {
+    int n = num_threads();
+    ~RestoreThreads() { set_num_threads(n); }
+  } restore_threads;
   std::vector<Row> rows;
   std::vector<BuildRow> builds;
-  std::printf("nrlab bench embree: %dx%d camera rays, best / median of %d passes (Mrays/s); builds best / median of %d.\n",
-              options.width, options.height, options.repetitions, options.build_repetitions);
-  std::printf("The machine may be shared and loaded: compare columns measured in the same run only.\n\n");
+  std::printf(
+      "nrlab bench embree: %dx%d camera rays, best / median of %d passes (Mrays/s); builds best / "
+      "median of %d.\n",
+      options.width, options.height, options.repetitions, options.build_repetitions);
+  std::printf(
+      "The machine may be shared and loaded: compare columns measured in the same run only.\n\n");
   for (const BenchScene& bench : options.scenes) {
     const SceneStats stats = bench.scene.stats();
-    std::printf("scene '%s': %zu triangles (%zu unique), %zu instances\n", bench.name.c_str(), stats.triangles,
-                stats.unique_triangles, stats.instances);
+    std::printf("scene '%s': %zu triangles (%zu unique), %zu instances\n", bench.name.c_str(),
+                stats.triangles, stats.unique_triangles, stats.instances);
     const std::vector<Ray> primary = camera_rays(bench.camera, options.width, options.height);
     for (bool robust : {false, true}) {
       const std::string mode = robust ? "robust" : "default";
@@ -298,40 +321,51 @@ int run_embree_bench(const EmbreeBenchOptions& options) {
       }
     }
   }
-  set_num_threads(original_threads);
-
   // Tables.
   std::printf("\nBVH build (EmbreeScene construction, medium quality):\n");
-  std::printf("%-10s %-8s %7s %10s %18s\n", "scene", "mode", "threads", "triangles", "seconds best/med");
+  std::printf("%-10s %-8s %7s %10s %18s\n", "scene", "mode", "threads", "triangles",
+              "seconds best/med");
   for (const BuildRow& b : builds)
-    std::printf("%-10s %-8s %7d %10zu %8.3f / %-8.3f\n", b.scene.c_str(), b.mode.c_str(), b.threads, b.triangles,
-                b.best, b.median);
-  std::printf("\nRay throughput in Mrays/s: wall-clock best / median (per CPU-second, best); hit = fraction of rays\n"
-              "that hit (or were occluded). single-ray API = rtcIntersect1/rtcOccluded1 per ray in a parallel loop,\n"
-              "stream = rtcIntersect1M/rtcOccluded1M, packet = rtcIntersect16/rtcOccluded16 (batched API):\n");
-  std::printf("%-10s %-8s %7s %-16s %8s %5s  %-23s  %-23s  %-23s\n", "scene", "mode", "threads", "rays", "count", "hit",
-              "single-ray API", "stream", "packet 16");
+    std::printf("%-10s %-8s %7d %10zu %8.3f / %-8.3f\n", b.scene.c_str(), b.mode.c_str(), b.threads,
+                b.triangles, b.best, b.median);
+  std::printf(
+      "\nRay throughput in Mrays/s: wall-clock best / median (per CPU-second, best); hit = "
+      "fraction of rays\n"
+      "that hit (or were occluded). single-ray API = rtcIntersect1/rtcOccluded1 per ray in a "
+      "parallel loop,\n"
+      "stream = rtcIntersect1M/rtcOccluded1M, packet = rtcIntersect16/rtcOccluded16 (batched "
+      "API):\n");
+  std::printf("%-10s %-8s %7s %-16s %8s %5s  %-23s  %-23s  %-23s\n", "scene", "mode", "threads",
+              "rays", "count", "hit", "single-ray API", "stream", "packet 16");
   for (const Row& r : rows)
-    std::printf("%-10s %-8s %7d %-16s %8zu %5.2f  %s  %s  %s\n", r.scene.c_str(), r.mode.c_str(), r.threads,
-                r.kind.c_str(), r.n_rays, r.hit_fraction, cell(r.single).c_str(), cell(r.stream).c_str(),
-                cell(r.packet).c_str());
+    std::printf("%-10s %-8s %7d %-16s %8zu %5.2f  %s  %s  %s\n", r.scene.c_str(), r.mode.c_str(),
+                r.threads, r.kind.c_str(), r.n_rays, r.hit_fraction, cell(r.single).c_str(),
+                cell(r.stream).c_str(), cell(r.packet).c_str());
 
-  // Against Embree's own tutorials on this machine (1M triangles, 512x512): about 7 Mrays/s per
-  // core for shaded camera rays and 6.5 for incoherent ambient-occlusion rays.
-  std::printf("\nCompared with Embree's tutorials on this machine (1M triangles, 512x512; per core ~7.0 Mrays/s for\n"
-              "shaded camera rays, ~6.5 for incoherent AO rays; theirs include shading, ours only trace), per CPU-second,\n"
-              "default mode:\n");
+  // Against Embree's own tutorials (per core, their shading included).
+  std::printf(
+      "\nCompared with Embree's tutorials on this machine (1M triangles, 512x512; per core %.1f "
+      "Mrays/s for\n"
+      "shaded camera rays, %.1f for incoherent AO rays; theirs include shading, ours only trace), "
+      "per\n"
+      "CPU-second, default mode:\n",
+      options.reference_camera_mrays, options.reference_incoherent_mrays);
   for (const Row& r : rows) {
     if (r.mode != "default") continue;
-    const double reference = r.kind == "camera" ? 7.0 : 6.5;
+    const double reference =
+        r.kind == "camera" ? options.reference_camera_mrays : options.reference_incoherent_mrays;
     const bool stream_wins = r.stream.per_cpu_second >= r.packet.per_cpu_second;
     const double batch = std::max(r.stream.per_cpu_second, r.packet.per_cpu_second);
-    std::printf("  %-10s %-16s %d thread%s: single-ray %5.2f (%3.0f%% of %.1f), batched %5.2f (%3.0f%%, %s faster)\n",
-                r.scene.c_str(), r.kind.c_str(), r.threads, r.threads > 1 ? "s" : " ", r.single.per_cpu_second,
-                100.0 * r.single.per_cpu_second / reference, reference, batch, 100.0 * batch / reference,
-                stream_wins ? "stream" : "packet");
+    std::printf(
+        "  %-10s %-16s %d thread%s: single-ray %5.2f (%3.0f%% of %.1f), batched %5.2f (%3.0f%%, %s "
+        "faster)\n",
+        r.scene.c_str(), r.kind.c_str(), r.threads, r.threads > 1 ? "s" : " ",
+        r.single.per_cpu_second, 100.0 * r.single.per_cpu_second / reference, reference, batch,
+        100.0 * batch / reference, stream_wins ? "stream" : "packet");
   }
-  std::printf("BatchApi::Auto (the default) uses packets for intersect() and the stream API for occluded().\n");
+  std::printf(
+      "BatchApi::Auto (the default) uses packets for incoherent intersect() and the stream API "
+      "otherwise.\n");
   return 0;
 }
 

@@ -27,6 +27,10 @@ struct EmbreeBenchOptions {
   int build_repetitions = 3;       ///< BVH builds per configuration
   std::vector<int> thread_counts = {1, 2};
   uint64_t seed = 1;  ///< bounce directions
+  /// Embree's own tutorials on this machine (1M triangles, 512x512), Mrays/s per core: shaded
+  /// camera rays and incoherent ambient-occlusion rays. The table compares against them.
+  double reference_camera_mrays = 7.0;
+  double reference_incoherent_mrays = 6.5;
 };
 
 /// A procedural scene of at least `min_triangles` triangles: a finely tessellated, displaced

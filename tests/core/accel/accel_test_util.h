@@ -52,11 +52,13 @@ class TestRng {
 /// sphere; shared vertices (watertight), counter-clockwise seen from outside, unit normals.
 inline Mesh make_icosphere(int subdivisions, float radius = 1.f, const Vec3f& center = Vec3f(0.f)) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Vec3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                          {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<Vec3u> f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                          {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                          {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  std::vector<Vec3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
+                          {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
+                          {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Vec3u> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                          {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                          {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                          {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (auto& p : v) p = normalize(p);
   for (int s = 0; s < subdivisions; ++s) {
     std::map<std::pair<uint32_t, uint32_t>, uint32_t> midpoints;
@@ -132,14 +134,18 @@ inline Mesh make_torus(float major, float minor, int n_major, int n_minor) {
   m.material = 0;
   for (int i = 0; i < n_major; ++i) {
     for (int j = 0; j < n_minor; ++j) {
-      double a = 2 * 3.14159265358979323846 * i / n_major, b = 2 * 3.14159265358979323846 * j / n_minor;
+      double a = 2 * 3.14159265358979323846 * i / n_major,
+             b = 2 * 3.14159265358979323846 * j / n_minor;
       Vec3d c(std::cos(a), std::sin(a), 0);
       Vec3d nrm = c * std::cos(b) + Vec3d(0, 0, std::sin(b));
-      m.positions.push_back(Vec3f(c * static_cast<double>(major) + nrm * static_cast<double>(minor)));
+      m.positions.push_back(
+          Vec3f(c * static_cast<double>(major) + nrm * static_cast<double>(minor)));
       m.normals.push_back(Vec3f(nrm));
     }
   }
-  auto id = [&](int i, int j) { return static_cast<uint32_t>((i % n_major) * n_minor + (j % n_minor)); };
+  auto id = [&](int i, int j) {
+    return static_cast<uint32_t>((i % n_major) * n_minor + (j % n_minor));
+  };
   for (int i = 0; i < n_major; ++i) {
     for (int j = 0; j < n_minor; ++j) {
       m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
@@ -150,7 +156,8 @@ inline Mesh make_torus(float major, float minor, int n_major, int n_minor) {
 }
 
 /// A scene holding `meshes`, one diffuse material, and one instance per (mesh, transform).
-inline Scene make_scene(std::vector<Mesh> meshes, const std::vector<std::pair<int, Transform>>& instances) {
+inline Scene make_scene(std::vector<Mesh> meshes,
+                        const std::vector<std::pair<int, Transform>>& instances) {
   Scene s;
   s.name = "test";
   s.source = "test";
@@ -158,7 +165,8 @@ inline Scene make_scene(std::vector<Mesh> meshes, const std::vector<std::pair<in
   s.materials.push_back(Material{});
   for (auto& m : s.meshes) m.material = 0;
   for (size_t i = 0; i < instances.size(); ++i)
-    s.instances.push_back(Instance{"instance" + std::to_string(i), instances[i].first, instances[i].second});
+    s.instances.push_back(
+        Instance{"instance" + std::to_string(i), instances[i].first, instances[i].second});
   return s;
 }
 

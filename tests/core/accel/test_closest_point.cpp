@@ -83,7 +83,8 @@ TEST(TriangleSolidAngle, KnownValuesAndDegenerateCases) {
   EXPECT_EQ(triangle_solid_angle(o, x, x, y), 0.0);  // degenerate
 }
 
-// --- rtcPointQuery ----------------------------------------------------------------------------------
+// --- rtcPointQuery
+// ----------------------------------------------------------------------------------
 
 /// Exact distance to the box [lo, hi] (inside: to the nearest face).
 float box_distance(const Vec3f& p, const Vec3f& lo, const Vec3f& hi) {
@@ -115,7 +116,8 @@ TEST(ClosestPoint, BoxExactly) {
       // The reported triangle and barycentrics reproduce the point.
       const Vec3u& t = box.triangles[cp->triangle];
       const Vec3f q = box.positions[t.x] * (1 - cp->barycentrics.x - cp->barycentrics.y) +
-                      box.positions[t.y] * cp->barycentrics.x + box.positions[t.z] * cp->barycentrics.y;
+                      box.positions[t.y] * cp->barycentrics.x +
+                      box.positions[t.z] * cp->barycentrics.y;
       EXPECT_LT(length(q - cp->point), 1e-5f);
     }
   }
@@ -186,7 +188,8 @@ TEST(ClosestPoint, InstancesWithNonSimilarityTransforms) {
   shear.m[1][2] = -0.4f;
   std::vector<std::pair<int, Transform>> inst = {
       {0, Transform::translate(Vec3f(-3, 0, 0)) * Transform(shear)},
-      {0, Transform::translate(Vec3f(3, 0, 0)) * Transform::rotate(30, Vec3f(0, 1, 1)) * Transform::scale(Vec3f(0.2f, 2.f, 1.f))},
+      {0, Transform::translate(Vec3f(3, 0, 0)) * Transform::rotate(30, Vec3f(0, 1, 1)) *
+              Transform::scale(Vec3f(0.2f, 2.f, 1.f))},
       {0, Transform::translate(Vec3f(0, 0, 4)) * Transform::scale(Vec3f(-1.f, 1.f, 0.5f))}};
   Scene scene = make_scene({box}, inst);
   AccelOptions flat;
@@ -200,8 +203,8 @@ TEST(ClosestPoint, InstancesWithNonSimilarityTransforms) {
     for (const auto& [mesh, xf] : inst)
       for (const Vec3u& t : box.triangles) {
         const TrianglePoint q = closest_point_on_triangle(
-            to_double(p), to_double(xf.point(box.positions[t.x])), to_double(xf.point(box.positions[t.y])),
-            to_double(xf.point(box.positions[t.z])));
+            to_double(p), to_double(xf.point(box.positions[t.x])),
+            to_double(xf.point(box.positions[t.y])), to_double(xf.point(box.positions[t.z])));
         best = std::min(best, length(q.point - to_double(p)));
       }
     std::optional<ClosestPoint> a = instanced.closest_point(p), b = flattened.closest_point(p);
@@ -211,8 +214,9 @@ TEST(ClosestPoint, InstancesWithNonSimilarityTransforms) {
     // The reported point is on the reported instance's triangle.
     const auto& xf = inst[a->instance].second;
     const Vec3u& t = box.triangles[a->triangle];
-    const Vec3f q = xf.point(box.positions[t.x] * (1 - a->barycentrics.x - a->barycentrics.y) +
-                             box.positions[t.y] * a->barycentrics.x + box.positions[t.z] * a->barycentrics.y);
+    const Vec3f q =
+        xf.point(box.positions[t.x] * (1 - a->barycentrics.x - a->barycentrics.y) +
+                 box.positions[t.y] * a->barycentrics.x + box.positions[t.z] * a->barycentrics.y);
     EXPECT_LT(length(q - a->point), 1e-5f);
   }
 }

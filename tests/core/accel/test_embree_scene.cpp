@@ -2,11 +2,11 @@
 // EmbreeDevice, AccelOptions and EmbreeScene ray queries: watertightness, rays through
 // vertices and edges, grazing and invalid rays, single versus batched APIs, instancing versus
 // flattening, degenerate triangles.
-#include <embree3/rtcore.h>
-
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+
+#include <embree3/rtcore.h>
 
 #include "core/accel/embree_device.h"
 #include "core/accel/embree_scene.h"
@@ -38,13 +38,15 @@ AccelOptions options(bool robust, BatchApi api = BatchApi::Auto) {
 float inscribed_radius(const Mesh& m) {
   float r = kInfinity;
   for (const Vec3u& t : m.triangles) {
-    Vec3f n = normalize(cross(m.positions[t.y] - m.positions[t.x], m.positions[t.z] - m.positions[t.x]));
+    Vec3f n =
+        normalize(cross(m.positions[t.y] - m.positions[t.x], m.positions[t.z] - m.positions[t.x]));
     r = std::min(r, std::abs(dot(n, m.positions[t.x])));
   }
   return r;
 }
 
-// --- Device and options -----------------------------------------------------------------------------
+// --- Device and options
+// -----------------------------------------------------------------------------
 
 TEST(EmbreeDevice, CreatesWithThreadCountAndRegistersVersion) {
   EmbreeDevice device(1);
@@ -53,7 +55,8 @@ TEST(EmbreeDevice, CreatesWithThreadCountAndRegistersVersion) {
   EXPECT_NE(device.handle(), nullptr);
   EXPECT_NE(device.to_string().find("3.13"), std::string::npos) << device.to_string();
   bool registered = false;
-  for (const auto& [name, version] : component_versions()) registered |= name == "embree" && version == RTC_VERSION_STRING;
+  for (const auto& [name, version] : component_versions())
+    registered |= name == "embree" && version == RTC_VERSION_STRING;
   EXPECT_TRUE(registered);
   EXPECT_EQ(EmbreeDevice::shared()->threads(), num_threads());
   EXPECT_EQ(EmbreeDevice::shared(), EmbreeDevice::shared());
@@ -68,15 +71,17 @@ TEST(EmbreeDevice, ErrorsBecomeExceptionsWithEmbreesMessage) {
   RTCGeometry g = rtcNewGeometry(device.handle(), static_cast<RTCGeometryType>(12345));
   EXPECT_EQ(g, nullptr);
   EXPECT_EQ(device.error_count(), 1u);
-  NR_EXPECT_THROW_MSG(device.throw_if_error("creating a bogus geometry"), InternalError,
-                      "Embree failed while creating a bogus geometry: RTC_ERROR_UNKNOWN: invalid geometry type");
+  NR_EXPECT_THROW_MSG(
+      device.throw_if_error("creating a bogus geometry"), InternalError,
+      "Embree failed while creating a bogus geometry: RTC_ERROR_UNKNOWN: invalid geometry type");
   EXPECT_NO_THROW(device.throw_if_error("after clearing"));
   EXPECT_NE(device.last_error().find("invalid geometry type"), std::string::npos);
   set_log_sink({});
   ASSERT_EQ(logged.size(), 1u);
   EXPECT_NE(logged[0].find("invalid geometry type"), std::string::npos) << logged[0];
   // A configuration Embree rejects is the user's input.
-  NR_EXPECT_THROW_MSG(EmbreeDevice(1, "verbose=abc"), InputError, "rtcNewDevice(\"threads=1,verbose=abc\") failed");
+  NR_EXPECT_THROW_MSG(EmbreeDevice(1, "verbose=abc"), InputError,
+                      "rtcNewDevice(\"threads=1,verbose=abc\") failed");
 }
 
 TEST(AccelOptions, FromConfig) {
@@ -95,7 +100,8 @@ TEST(AccelOptions, FromConfig) {
   EXPECT_NE(o.to_string().find("robust true"), std::string::npos);
 }
 
-// --- Watertightness ----------------------------------------------------------------------------------
+// --- Watertightness
+// ----------------------------------------------------------------------------------
 
 class Watertight : public ::testing::TestWithParam<bool> {};
 
@@ -133,7 +139,9 @@ TEST_P(Watertight, MillionRaysFromInsideAllHit) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, Watertight, ::testing::Values(false, true),
-                         [](const ::testing::TestParamInfo<bool>& p) { return p.param ? "Robust" : "Default"; });
+                         [](const ::testing::TestParamInfo<bool>& p) {
+                           return p.param ? "Robust" : "Default";
+                         });
 
 TEST(EmbreeScene, RaysThroughVerticesAndEdgesHit) {
   Mesh sphere = make_icosphere(2, 1.f);
@@ -142,7 +150,8 @@ TEST(EmbreeScene, RaysThroughVerticesAndEdgesHit) {
     size_t n = 0, misses = 0, occlusion_misses = 0;
     auto aim = [&](const Vec3f& target) {
       // From the centre, from an inside point and from outside, exactly at the target.
-      for (const Vec3f& o : {Vec3f(0.f), Vec3f(0.1f, -0.2f, 0.15f), target * 3.f + Vec3f(0.5f, 0.25f, 0.f)}) {
+      for (const Vec3f& o :
+           {Vec3f(0.f), Vec3f(0.1f, -0.2f, 0.15f), target * 3.f + Vec3f(0.5f, 0.25f, 0.f)}) {
         Ray r{o, target - o, 0.f, kInfinity};
         ++n;
         if (!accel.intersect(r)) ++misses;
@@ -162,12 +171,14 @@ TEST(EmbreeScene, RaysThroughVerticesAndEdgesHit) {
       // these rays slip through (measured: 45 of 2406). Use robust mode where that matters.
       EXPECT_LE(misses, n / 20) << n << " rays";
       EXPECT_LE(occlusion_misses, n / 20) << n << " rays";
-      std::printf("default mode: %zu of %zu rays aimed exactly at vertices and edges missed\n", misses, n);
+      std::printf("default mode: %zu of %zu rays aimed exactly at vertices and edges missed\n",
+                  misses, n);
     }
   }
 }
 
-// --- Grazing and invalid rays --------------------------------------------------------------------------
+// --- Grazing and invalid rays
+// --------------------------------------------------------------------------
 
 TEST(EmbreeScene, GrazingRaysInAFacePlane) {
   // Documented outcome: a ray lying in the plane of a face never hits that face (Embree's
@@ -201,11 +212,16 @@ TEST(EmbreeScene, InvalidRaysMissWithoutReachingEmbree) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const Vec3f o(0.f, 0.f, -5.f), d(0.f, 0.f, 1.f);
   std::vector<Ray> rays = {
-      {Vec3f(nan, 0, -5), d, 0, kInfinity},  {o, Vec3f(0, nan, 1), 0, kInfinity},
-      {Vec3f(kInfinity, 0, -5), d, 0, kInfinity}, {o, Vec3f(0, 0, kInfinity), 0, kInfinity},
-      {o, Vec3f(0.f), 0, kInfinity},         {o, d, 2.f, 1.f},
-      {o, d, nan, kInfinity},                {o, d, 0, nan},
-      {o, d, -1.f, kInfinity},               {o, d, kInfinity, kInfinity},
+      {Vec3f(nan, 0, -5), d, 0, kInfinity},
+      {o, Vec3f(0, nan, 1), 0, kInfinity},
+      {Vec3f(kInfinity, 0, -5), d, 0, kInfinity},
+      {o, Vec3f(0, 0, kInfinity), 0, kInfinity},
+      {o, Vec3f(0.f), 0, kInfinity},
+      {o, d, 2.f, 1.f},
+      {o, d, nan, kInfinity},
+      {o, d, 0, nan},
+      {o, d, -1.f, kInfinity},
+      {o, d, kInfinity, kInfinity},
   };
   const auto n_invalid = static_cast<int64_t>(rays.size());
   rays.push_back({o, d, 0.f, kInfinity});  // one good ray, which hits
@@ -237,7 +253,8 @@ TEST(EmbreeScene, InvalidRaysMissWithoutReachingEmbree) {
   }
 }
 
-// --- Single versus batched, instanced versus flattened -----------------------------------------------
+// --- Single versus batched, instanced versus flattened
+// -----------------------------------------------
 
 /// Spheres and boxes; mesh 0 is used by three instances (one mirrored, one sheared).
 Scene mixed_scene() {
@@ -249,7 +266,8 @@ Scene mixed_scene() {
   std::vector<std::pair<int, Transform>> instances = {
       {0, Transform::translate(Vec3f(-3.f, 0.f, 0.f))},
       {0, Transform::translate(Vec3f(3.f, 0.f, 0.f)) * Transform::scale(Vec3f(1.f, -0.7f, 1.3f))},
-      {0, Transform::translate(Vec3f(0.f, 0.f, 3.f)) * Transform(shear) * Transform::rotate(30.f, Vec3f(1, 1, 0))},
+      {0, Transform::translate(Vec3f(0.f, 0.f, 3.f)) * Transform(shear) *
+              Transform::rotate(30.f, Vec3f(1, 1, 0))},
       {1, Transform::translate(Vec3f(0.f, -3.f, 0.f)) * Transform::rotate(10.f, Vec3f(0, 0, 1))},
       {2, Transform()},
   };
@@ -274,8 +292,8 @@ std::vector<Ray> random_rays(size_t n, uint64_t seed) {
 /// neighbour when the ray passes within rounding of an edge; t and normal close.
 /// `uv_tolerance`: baked (rounded world-space) vertices and instance-transformed rays give
 /// barycentrics that differ by more than the kernels do, most at grazing angles.
-void expect_same_hit(const std::optional<Hit>& a, const std::optional<Hit>& b, size_t i, size_t* triangle_mismatch,
-                     float uv_tolerance = 1e-4f) {
+void expect_same_hit(const std::optional<Hit>& a, const std::optional<Hit>& b, size_t i,
+                     size_t* triangle_mismatch, float uv_tolerance = 1e-4f) {
   ASSERT_EQ(a.has_value(), b.has_value()) << "ray " << i;
   if (!a) return;
   EXPECT_EQ(a->instance, b->instance) << "ray " << i;
@@ -358,7 +376,8 @@ TEST(EmbreeScene, BoundsAndCounts) {
   EXPECT_EQ(counter("embree.rays").value() - before, 1000);
 }
 
-// --- Degenerate and invalid geometry -----------------------------------------------------------------
+// --- Degenerate and invalid geometry
+// -----------------------------------------------------------------
 
 TEST(EmbreeScene, DegenerateTrianglesAreSkippedAndIndicesStayRight) {
   Mesh m;
@@ -381,7 +400,8 @@ TEST(EmbreeScene, DegenerateTrianglesAreSkippedAndIndicesStayRight) {
     for (uint32_t t : {1u, 3u, 5u}) {
       const Vec3u& tri = m.triangles[t];
       Vec3f c = (m.positions[tri.x] + m.positions[tri.y] + m.positions[tri.z]) / 3.f;
-      std::optional<Hit> h = accel.intersect(Ray{c + Vec3f(0, 0, 1), Vec3f(0, 0, -1), 0, kInfinity});
+      std::optional<Hit> h =
+          accel.intersect(Ray{c + Vec3f(0, 0, 1), Vec3f(0, 0, -1), 0, kInfinity});
       ASSERT_TRUE(h);
       EXPECT_EQ(h->triangle, t);
       EXPECT_EQ(h->instance, 0u);

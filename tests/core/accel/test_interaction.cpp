@@ -29,7 +29,8 @@ Mesh one_triangle() {
 
 TEST(Interaction, PositionNormalsUvAndFacing) {
   for (bool instanced : {false, true}) {
-    const Transform xf = Transform::translate(Vec3f(10, -5, 3)) * Transform::rotate(25.f, Vec3f(1, 2, 3));
+    const Transform xf =
+        Transform::translate(Vec3f(10, -5, 3)) * Transform::rotate(25.f, Vec3f(1, 2, 3));
     std::vector<std::pair<int, Transform>> inst = {{0, xf}};
     if (instanced) inst.push_back({0, Transform::translate(Vec3f(100, 0, 0))});
     EmbreeScene accel(make_scene({one_triangle()}, inst));
@@ -56,7 +57,8 @@ TEST(Interaction, PositionNormalsUvAndFacing) {
     EXPECT_TRUE(si.front_face);
     EXPECT_NEAR(length(si.shading_n), 1.f, 1e-6f);
     // Shading normal: the interpolation of (0,0,1), (1,0,1), (0,1,1) normalized, transformed.
-    Vec3f ns_obj = normalize(Vec3f(0, 0, 1) * 0.625f + Vec3f(1, 0, 1) * 0.25f + Vec3f(0, 1, 1) * 0.125f);
+    Vec3f ns_obj =
+        normalize(Vec3f(0, 0, 1) * 0.625f + Vec3f(1, 0, 1) * 0.25f + Vec3f(0, 1, 1) * 0.125f);
     EXPECT_GT(dot(si.shading_n, normalize(xf.normal(ns_obj))), 0.99999f);
     EXPECT_NEAR(si.uv.x, 0.25f, 1e-6f);
     EXPECT_NEAR(si.uv.y, 0.125f, 1e-6f);
@@ -102,7 +104,8 @@ TEST(Interaction, MirroredInstanceKeepsOutwardNormals) {
     AccelOptions o;
     o.instancing = mode;
     Transform mirror = Transform::scale(Vec3f(-1.f, 1.f, 1.f));
-    EmbreeScene accel(make_scene({sphere}, {{0, mirror}, {0, Transform::translate(Vec3f(5, 0, 0)) * mirror}}), o);
+    EmbreeScene accel(
+        make_scene({sphere}, {{0, mirror}, {0, Transform::translate(Vec3f(5, 0, 0)) * mirror}}), o);
     TestRng rng(3);
     for (int i = 0; i < 200; ++i) {
       Vec3f o_ = rng.unit_vector() * 3.f;
@@ -117,7 +120,8 @@ TEST(Interaction, MirroredInstanceKeepsOutwardNormals) {
   }
 }
 
-// --- Self-intersection ------------------------------------------------------------------------------
+// --- Self-intersection
+// ------------------------------------------------------------------------------
 
 /// An icosphere and a box around the origin, plus a mesh used twice (so both the baked and the
 /// instanced error paths are exercised), scaled by `scale` and moved by `offset`.
@@ -125,11 +129,14 @@ Scene spawn_test_scene(float scale, const Vec3f& offset) {
   std::vector<Mesh> meshes = {make_icosphere(3, 1.f), make_box(Vec3f(-1.f), Vec3f(1.f), 4),
                               make_icosphere(2, 0.5f)};
   const Transform place = Transform::translate(offset) * Transform::scale(scale);
-  return make_scene(std::move(meshes),
-                    {{0, place * Transform::translate(Vec3f(-1.5f, 0, 0))},
-                     {1, place * Transform::translate(Vec3f(1.5f, 0, 0)) * Transform::rotate(20.f, Vec3f(1, 1, 1))},
-                     {2, place * Transform::translate(Vec3f(0, 2, 0)) * Transform::scale(Vec3f(1.f, 0.6f, 1.2f))},
-                     {2, place * Transform::translate(Vec3f(0, -2, 0)) * Transform::rotate(40.f, Vec3f(0, 0, 1))}});
+  return make_scene(
+      std::move(meshes),
+      {{0, place * Transform::translate(Vec3f(-1.5f, 0, 0))},
+       {1,
+        place * Transform::translate(Vec3f(1.5f, 0, 0)) * Transform::rotate(20.f, Vec3f(1, 1, 1))},
+       {2, place * Transform::translate(Vec3f(0, 2, 0)) * Transform::scale(Vec3f(1.f, 0.6f, 1.2f))},
+       {2,
+        place * Transform::translate(Vec3f(0, -2, 0)) * Transform::rotate(40.f, Vec3f(0, 0, 1))}});
 }
 
 struct SpawnCase {
@@ -169,8 +176,8 @@ TEST_P(SpawnRay, NoSelfIntersection) {
       std::optional<Hit> again = accel.intersect(r);
       if (again && again->instance == si.instance && again->triangle == si.triangle) {
         ++self_hits;
-        ADD_FAILURE_AT(__FILE__, __LINE__) << "self-hit at t " << again->t << " from " << si.to_string()
-                                           << " towards " << w;
+        ADD_FAILURE_AT(__FILE__, __LINE__)
+            << "self-hit at t " << again->t << " from " << si.to_string() << " towards " << w;
         if (self_hits > 5) return;
       }
       // Shadow rays towards a point off the surface on the leaving side, when the target
@@ -183,7 +190,8 @@ TEST_P(SpawnRay, NoSelfIntersection) {
       Ray s = spawn_ray_to(si, to);
       if (accel.occluded(s)) {
         std::optional<Hit> blocker = accel.intersect(Ray{s.o, s.d, s.tmin, s.tmax});
-        if (blocker && blocker->instance == si.instance && blocker->triangle == si.triangle) ++shadow_self;
+        if (blocker && blocker->instance == si.instance && blocker->triangle == si.triangle)
+          ++shadow_self;
       }
     }
     // Between two points of the same convex object (the icosphere): the segment runs through
@@ -205,12 +213,13 @@ TEST_P(SpawnRay, NoSelfIntersection) {
 INSTANTIATE_TEST_SUITE_P(
     ScalesAndOffsets, SpawnRay,
     ::testing::Combine(::testing::Values(SpawnCase{1e-3f, 0}, SpawnCase{1, 0}, SpawnCase{1e5f, 0},
-                                         SpawnCase{1, 1e4f}, SpawnCase{100, 1e4f}, SpawnCase{1e5f, 1e4f}),
+                                         SpawnCase{1, 1e4f}, SpawnCase{100, 1e4f},
+                                         SpawnCase{1e5f, 1e4f}),
                        ::testing::Bool()),
     [](const ::testing::TestParamInfo<std::tuple<SpawnCase, bool>>& p) {
       const SpawnCase& c = std::get<0>(p.param);
-      std::string name = "scale" + std::to_string(static_cast<int>(std::log10(c.scale))) + "_offset" +
-                         std::to_string(static_cast<int>(c.offset));
+      std::string name = "scale" + std::to_string(static_cast<int>(std::log10(c.scale))) +
+                         "_offset" + std::to_string(static_cast<int>(c.offset));
       for (char& ch : name)
         if (ch == '-') ch = 'm';
       return name + (std::get<1>(p.param) ? "_robust" : "_default");
@@ -238,7 +247,8 @@ TEST(SpawnRay, AxisAlignedPlaneAtTheOrigin) {
       EXPECT_GT(si.p_error.z, 0.f);
       for (int k = 0; k < 4; ++k) {
         Vec3f w = rng.in_hemisphere(k % 2 ? si.n : -si.n);
-        EXPECT_FALSE(accel.intersect(spawn_ray(si, w))) << "robust " << robust << " " << si.to_string();
+        EXPECT_FALSE(accel.intersect(spawn_ray(si, w)))
+            << "robust " << robust << " " << si.to_string();
       }
     }
   }

@@ -34,8 +34,9 @@ TEST(WindingNumber, OneInsideZeroOutsideOfClosedMeshes) {
   // Transforms, including a mirror (orientation kept) and a shear.
   Matrix4 shear = Matrix4::identity();
   shear.m[0][2] = 0.7f;
-  for (const Transform& xf : {Transform::scale(Vec3f(-1.f, 2.f, 1.f)), Transform::translate(Vec3f(1e4f, 0, 0)),
-                              Transform(shear) * Transform::rotate(70, Vec3f(1, 0, 1))}) {
+  for (const Transform& xf :
+       {Transform::scale(Vec3f(-1.f, 2.f, 1.f)), Transform::translate(Vec3f(1e4f, 0, 0)),
+        Transform(shear) * Transform::rotate(70, Vec3f(1, 0, 1))}) {
     const Vec3f c = xf.point(Vec3f(0.1f, 0.2f, -0.3f));
     EXPECT_NEAR(winding_number(sphere, xf, c), 1.0, 1e-6) << xf.to_string();
     EXPECT_NEAR(winding_number(sphere, xf, xf.point(Vec3f(0, 0, 2))), 0.0, 1e-6);
@@ -72,12 +73,15 @@ TEST(WindingNumber, CameraInsideAClosedObject) {
 
 /// A sphere, a torus and an instanced box (used twice, once mirrored): disjoint closed meshes.
 Scene vote_scene() {
-  std::vector<Mesh> meshes = {make_icosphere(2, 1.f, Vec3f(-3.f, 0, 0)), make_torus(1.5f, 0.5f, 24, 12),
+  std::vector<Mesh> meshes = {make_icosphere(2, 1.f, Vec3f(-3.f, 0, 0)),
+                              make_torus(1.5f, 0.5f, 24, 12),
                               make_box(Vec3f(-0.7f), Vec3f(0.7f), 2)};
-  return make_scene(std::move(meshes), {{0, Transform()},
-                                        {1, Transform::translate(Vec3f(2.f, 0, 0))},
-                                        {2, Transform::translate(Vec3f(0, 3.f, 0)) * Transform::rotate(30, Vec3f(1, 1, 1))},
-                                        {2, Transform::translate(Vec3f(0, -3.f, 0)) * Transform::scale(Vec3f(-1, 1, 1))}});
+  return make_scene(
+      std::move(meshes),
+      {{0, Transform()},
+       {1, Transform::translate(Vec3f(2.f, 0, 0))},
+       {2, Transform::translate(Vec3f(0, 3.f, 0)) * Transform::rotate(30, Vec3f(1, 1, 1))},
+       {2, Transform::translate(Vec3f(0, -3.f, 0)) * Transform::scale(Vec3f(-1, 1, 1))}});
 }
 
 TEST(InsideByParity, AgreesWithTheWindingNumberOnRandomPoints) {
@@ -123,7 +127,8 @@ TEST(InsideByParity, GridThroughVerticesAndEdges) {
     return o;
   }());
   // Directions through lattice points: along diagonals (vertices) and face diagonals (edges).
-  const std::vector<Vec3f> lattice_dirs = {{1, 1, 1}, {1, 1, 0}, {1, 0.5f, 0}, {-1, 2, 1}, {1, 0, 0}, {0, -1, 1}, {2, 1, 2}};
+  const std::vector<Vec3f> lattice_dirs = {{1, 1, 1}, {1, 1, 0},  {1, 0.5f, 0}, {-1, 2, 1},
+                                           {1, 0, 0}, {0, -1, 1}, {2, 1, 2}};
   int on_surface = 0, checked = 0, ambiguous = 0;
   for (int i = -6; i <= 6; ++i)
     for (int j = -6; j <= 6; ++j)

@@ -8,6 +8,7 @@
 
 #include "core/image/image.h"
 #include "core/math/ray.h"
+#include "neural/runtime.h"
 
 namespace nrlab::neural {
 
@@ -24,9 +25,6 @@ std::pair<torch::Tensor, torch::Tensor> rays_to_tensors(const std::vector<Ray>& 
 /// error; module boundaries use it (NR_CHECK_SHAPE).
 void check_shape(const torch::Tensor& t, const std::vector<int64_t>& expected, const char* what);
 
-/// Registers LibTorch's version and makes set_num_threads() also size LibTorch's intra-op and
-/// inter-op pools (LibTorch starts with one thread on this machine otherwise). Idempotent.
-void init_runtime();
 
 }  // namespace nrlab::neural
 

@@ -16,8 +16,10 @@ struct StatsRegistry {
 };
 
 StatsRegistry& registry() {
-  static StatsRegistry r;
-  return r;
+  // Never destroyed: counters are referenced from function-local statics and thread-exit
+  // paths that may run after static destruction (see stats.h: references stay valid).
+  static StatsRegistry* r = new StatsRegistry;
+  return *r;
 }
 
 template <class T, class Map>

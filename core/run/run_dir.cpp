@@ -96,7 +96,7 @@ Json make_summary(const std::string& command, const std::string& status, double 
   return s;
 }
 
-void write_summary(const RunDir& run, Json summary) {
+void write_summary(const RunDir& run, Json& summary) {
   Json outputs = Json::object();
   for (const auto& [kind, file] : run.outputs()) outputs.set(kind, file);
   summary.set("outputs", outputs);

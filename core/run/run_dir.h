@@ -38,8 +38,8 @@ class RunDir {
 /// threads, host). `status` is "ok" or "failed"; `error` is the message when failed.
 Json make_summary(const std::string& command, const std::string& status, double wall_seconds,
                   const std::string& error = "");
-/// Adds the run's outputs and writes summary.json atomically.
-void write_summary(const RunDir& run, Json summary);
+/// Adds the run's outputs to `summary` and writes it as summary.json atomically.
+void write_summary(const RunDir& run, Json& summary);
 
 /// Provenance alone (also printed by `nrlab --version`).
 Json provenance();

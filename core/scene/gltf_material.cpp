@@ -293,8 +293,11 @@ Material convert_material(Context& ctx, int index) {
     m.attenuation_color = rgb_or(ctx, *e, "attenuationColor", Rgb(1.f), what);
     if (!(m.attenuation_distance > 0))
       ctx.fail(format("{}: attenuationDistance must be positive", what));
-    // "A value greater than 0 turns the mesh into a volume" (KHR_materials_volume).
-    m.thin_walled = !(m.thickness > 0);
+    // The volume extension marks a solid object (Blender writes it for solid glass, always
+    // with a thickness). nrlab renders it as solid even when thicknessFactor is 0, which the
+    // extension's text calls thin-walled: an exporter that bothers to write a volume means a
+    // volume, and a path tracer needs no thickness to refract through real geometry.
+    m.thin_walled = false;
   }
 
   // Surface sidedness and alpha.

@@ -2,7 +2,9 @@
 #include <cmath>
 
 #include "core/base/format.h"
+#include "core/base/fs.h"
 #include "core/base/strings.h"
+#include "core/image/image_io.h"
 #include "core/scene/procedural_texture.h"
 #include "core/scene/scene_config.h"
 
@@ -158,25 +160,39 @@ void parse_textures(const Config& root, Scene& scene, SceneNames& names) {
     Texture t;
     t.name = tc.require<std::string>("name");
     if (names.textures.count(t.name)) tc.fail("name", format("texture '{}' is defined twice", t.name));
-    std::string type = tc.get_choice("type", "checker", {"checker", "stripes", "grid", "noise", "gradient"});
-    ProceduralTexture p;
-    p.kind = ProceduralTexture::parse_kind(type);
-    p.resolution = tc.get<Vec2i>("resolution", p.resolution);
-    if (p.resolution.x <= 0 || p.resolution.y <= 0 || p.resolution.x > 16384 || p.resolution.y > 16384)
-      tc.fail("resolution", "must be two integers in [1, 16384]");
-    p.color_a = get_color(tc, "color_a", p.color_a);
-    p.color_b = get_color(tc, "color_b", p.color_b);
-    if (p.kind != ProceduralTexture::Kind::Gradient)
-      p.frequency = get_in_range(tc, "frequency", p.frequency, 1e-3f, 1e5f);
-    if (p.kind == ProceduralTexture::Kind::Grid) p.line_width = get_in_range(tc, "line_width", p.line_width, 0.f, 1.f);
-    if (p.kind == ProceduralTexture::Kind::Stripes) p.angle_deg = tc.get<float>("angle", 0.f);
-    if (p.kind == ProceduralTexture::Kind::Noise) {
-      p.octaves = tc.get<int>("octaves", p.octaves);
-      if (p.octaves < 1 || p.octaves > 16) tc.fail("octaves", "must be in [1, 16]");
-      p.seed = tc.get<uint64_t>("seed", 0);
+    std::string type =
+        tc.get_choice("type", "checker", {"image", "checker", "stripes", "grid", "noise", "gradient"});
+    if (type == "image") {
+      // Colour textures are sRGB-encoded in PNG/JPEG files; data textures (roughness, normal
+      // maps) hold their values directly. EXR and HDR are always linear.
+      fs::path file = tc.require_path("file");
+      std::string space = tc.get_choice("color_space", "srgb", {"srgb", "linear"});
+      ReadOptions ro;
+      ro.ldr_encoding = space == "srgb" ? LdrEncoding::Srgb : LdrEncoding::Raw;
+      Image img = read_image(file, ro);
+      if (!img.all_finite()) throw InputError(file.string(), "texture contains NaN or infinite values");
+      t.image = std::make_shared<Image>(std::move(img));
+      t.source = file.string();
+    } else {
+      ProceduralTexture p;
+      p.kind = ProceduralTexture::parse_kind(type);
+      p.resolution = tc.get<Vec2i>("resolution", p.resolution);
+      if (p.resolution.x <= 0 || p.resolution.y <= 0 || p.resolution.x > 16384 || p.resolution.y > 16384)
+        tc.fail("resolution", "must be two integers in [1, 16384]");
+      p.color_a = get_color(tc, "color_a", p.color_a);
+      p.color_b = get_color(tc, "color_b", p.color_b);
+      if (p.kind != ProceduralTexture::Kind::Gradient)
+        p.frequency = get_in_range(tc, "frequency", p.frequency, 1e-3f, 1e5f);
+      if (p.kind == ProceduralTexture::Kind::Grid) p.line_width = get_in_range(tc, "line_width", p.line_width, 0.f, 1.f);
+      if (p.kind == ProceduralTexture::Kind::Stripes) p.angle_deg = tc.get<float>("angle", 0.f);
+      if (p.kind == ProceduralTexture::Kind::Noise) {
+        p.octaves = tc.get<int>("octaves", p.octaves);
+        if (p.octaves < 1 || p.octaves > 16) tc.fail("octaves", "must be in [1, 16]");
+        p.seed = tc.get<uint64_t>("seed", 0);
+      }
+      t.image = std::make_shared<Image>(p.rasterize());
+      t.source = "procedural:" + type;
     }
-    t.image = std::make_shared<Image>(p.rasterize());
-    t.source = "procedural:" + type;
     std::string wrap = tc.get_choice("wrap", "repeat", {"repeat", "clamp", "mirror"});
     t.wrap_u = t.wrap_v = wrap == "repeat" ? TextureWrap::Repeat : (wrap == "clamp" ? TextureWrap::Clamp : TextureWrap::Mirror);
     t.filter = tc.get_choice("filter", "bilinear", {"bilinear", "nearest"}) == "nearest" ? TextureFilter::Nearest

@@ -170,9 +170,12 @@ struct Environment {
   enum class Type { None, Constant, Image };
   Type type = Type::None;
   Rgb radiance{0.f};  ///< Constant: the radiance; Image: a scale applied to the map
-  std::shared_ptr<const Image> image;  ///< equirectangular (latitude-longitude), linear
+  std::shared_ptr<const Image> image;  ///< equirectangular (latitude-longitude), linear RGB
   std::string file;
-  /// Maps environment-map directions to world space: +y up, u = 0 at -z... (see docs).
+  /// Rotates environment directions into world space. In environment space +y is up and a
+  /// direction d maps to u = 0.5 + atan2(d.x, -d.z) / (2 pi), v = acos(d.y) / pi, so the
+  /// image's centre is the -z direction (what the default camera looks at) and row 0 is the
+  /// zenith. YAML scenes set it from `environment.rotation` (degrees about +y).
   Transform world_from_env;
 
   bool present() const { return type != Type::None; }

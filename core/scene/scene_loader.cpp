@@ -6,7 +6,10 @@
 #include "core/base/strings.h"
 #include "core/base/fs.h"
 #include "core/base/log.h"
+#include "core/image/image_io.h"
+#include "core/scene/gltf_loader.h"
 #include "core/scene/load.h"
+#include "core/scene/obj_loader.h"
 #include "core/scene/primitives.h"
 #include "core/scene/scene_config.h"
 
@@ -122,7 +125,8 @@ CameraDesc parse_camera(const Config& c) {
 namespace {
 
 struct ObjectRecord {
-  std::vector<int> meshes;  // meshes created by this object (for `instance`)
+  std::vector<int> meshes;  // meshes placed by this object (for `instance`)
+  std::vector<Transform> transforms;  // each mesh's placement relative to the object's transform
 };
 
 int resolve_material(const Config& o, Scene& scene, const detail::SceneNames& names) {
@@ -214,8 +218,8 @@ Mesh make_primitive(const std::string& type, const Config& o) {
 
 void parse_objects(const Config& root, Scene& scene, const detail::SceneNames& names) {
   std::map<std::string, ObjectRecord> records;
-  const std::vector<std::string> kTypes = {"sphere", "icosphere", "box",  "quad",
-                                           "disk",   "cylinder",  "polygon", "instance"};
+  const std::vector<std::string> kTypes = {"sphere", "icosphere", "box",     "quad", "disk",
+                                           "cylinder", "polygon", "mesh", "instance"};
   int index = 0;
   for (const Config& o : root.sequence("objects")) {
     if (!o.is_map()) o.fail("an object must be a map of keys");
@@ -231,8 +235,38 @@ void parse_objects(const Config& root, Scene& scene, const detail::SceneNames& n
       std::string of = o.require<std::string>("of");
       auto it = records.find(of);
       if (it == records.end()) o.fail("of", format("no earlier object is called '{}'", of));
-      for (int mesh : it->second.meshes) scene.instances.push_back({name, mesh, world_from_object});
+      for (size_t m = 0; m < it->second.meshes.size(); ++m)
+        scene.instances.push_back({name, it->second.meshes[m], world_from_object * it->second.transforms[m]});
       rec = it->second;
+    } else if (type == "mesh") {
+      // A model file: its meshes, materials, lights and cameras are appended, placed by
+      // `transform`; `material` replaces every material of the file.
+      fs::path file = o.require_path("file");
+      bool smooth = o.get<bool>("smooth_normals", false);
+      size_t first_mesh = scene.meshes.size(), first_instance = scene.instances.size();
+      if (ends_with_ci(file.string(), ".obj")) {
+        ObjOptions opt;
+        opt.smooth_missing_normals = smooth;
+        append_obj(scene, file, world_from_object, opt);
+      } else if (ends_with_ci(file.string(), ".gltf") || ends_with_ci(file.string(), ".glb")) {
+        GltfOptions opt;
+        opt.smooth_missing_normals = smooth;
+        opt.lumens_per_watt = o.get<float>("lumens_per_watt", opt.lumens_per_watt);
+        if (!(opt.lumens_per_watt > 0)) o.fail("lumens_per_watt", "must be positive");
+        append_gltf(scene, file, world_from_object, opt);
+      } else {
+        o.fail("file", "mesh files must be .gltf, .glb or .obj");
+      }
+      if (o.has("material")) {
+        int material = resolve_material(o, scene, names);
+        for (size_t m = first_mesh; m < scene.meshes.size(); ++m) scene.meshes[m].material = material;
+      }
+      if (o.get<bool>("flip_normals", false))
+        for (size_t m = first_mesh; m < scene.meshes.size(); ++m) flip_faces(scene.meshes[m]);
+      for (size_t i = first_instance; i < scene.instances.size(); ++i) {
+        rec.meshes.push_back(scene.instances[i].mesh);
+        rec.transforms.push_back(world_from_object.inverse() * scene.instances[i].world_from_object);
+      }
     } else {
       Mesh mesh = make_primitive(type, o);
       mesh.name = name;
@@ -242,6 +276,7 @@ void parse_objects(const Config& root, Scene& scene, const detail::SceneNames& n
       int mesh_index = static_cast<int>(scene.meshes.size() - 1);
       scene.instances.push_back({name, mesh_index, world_from_object});
       rec.meshes.push_back(mesh_index);
+      rec.transforms.emplace_back();
     }
     records[name] = rec;
   }
@@ -305,10 +340,22 @@ void parse_lights(const Config& root, Scene& scene) {
 void parse_environment(const Config& root, Scene& scene) {
   if (!root.has("environment")) return;
   Config e = root.child("environment");
-  std::string type = e.get_choice("type", "constant", {"none", "constant"});
+  std::string type = e.get_choice("type", "constant", {"none", "constant", "image"});
   if (type == "constant") {
     scene.environment.type = Environment::Type::Constant;
     scene.environment.radiance = get_color(e, "radiance", Rgb(1.f));
+  } else if (type == "image") {
+    // An equirectangular (latitude-longitude) map; see Environment in scene.h for the mapping.
+    fs::path file = e.require_path("file");
+    Image img = read_image(file);
+    if (!img.all_finite()) throw InputError(file.string(), "environment map contains NaN or infinite values");
+    for (float v : img.values())
+      if (v < 0) throw InputError(file.string(), "environment map contains negative values");
+    scene.environment.type = Environment::Type::Image;
+    scene.environment.image = std::make_shared<Image>(img.with_channels(3));
+    scene.environment.file = file.string();
+    scene.environment.radiance = Rgb(get_in_range(e, "scale", 1.f, 0.f, 1e30f));
+    scene.environment.world_from_env = Transform::rotate(e.get<float>("rotation", 0.f), {0, 1, 0});
   }
 }
 
@@ -344,8 +391,10 @@ Scene load_scene(const std::string& spec) {
     Config cfg = Config::load(path, "scene");
     return load_scene(cfg, spec);
   }
+  if (ends_with_ci(spec, ".gltf") || ends_with_ci(spec, ".glb")) return load_gltf(path);
+  if (ends_with_ci(spec, ".obj")) return load_obj(path);
   require_file(path, "scene file");
-  throw InputError(spec, "unsupported scene format (expected builtin:NAME, .yaml or .yml)");
+  throw InputError(spec, "unsupported scene format (expected builtin:NAME, .yaml, .yml, .gltf, .glb or .obj)");
 }
 
 }  // namespace nrlab

@@ -462,7 +462,10 @@ TEST(Gltf, TransmissionIorAndVolume) {
              {"KHR_materials_volume", obj({{"thicknessFactor", 0.5},
                                            {"attenuationDistance", 2},
                                            {"attenuationColor", arr({1, 0.5, 0.25})}})}}));
-  for (int i = 0; i < 2; ++i) b.add("nodes", obj({{"mesh", b.mesh(kTriangle, {}, i)}}));
+  // A volume without thicknessFactor (default 0) still means a solid object.
+  b.add("materials", ext({{"KHR_materials_transmission", obj({{"transmissionFactor", 1}})},
+                          {"KHR_materials_volume", obj({})}}));
+  for (int i = 0; i < 3; ++i) b.add("nodes", obj({{"mesh", b.mesh(kTriangle, {}, i)}}));
   b.set("extensionsUsed",
         arr({"KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume"}));
   Scene scene = load_gltf(b.write_gltf(dir, "glass", true));
@@ -479,6 +482,7 @@ TEST(Gltf, TransmissionIorAndVolume) {
   EXPECT_FLOAT_EQ(solid.thickness, 0.5f);
   EXPECT_FLOAT_EQ(solid.attenuation_distance, 2.f);
   expect_near(solid.attenuation_color, {1, 0.5f, 0.25f});
+  EXPECT_FALSE(scene.materials.at(2).thin_walled);
 }
 
 TEST(Gltf, CamerasAndPunctualLightsWithWorldTransforms) {

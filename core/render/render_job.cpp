@@ -1,0 +1,178 @@
+#include "core/render/render_job.h"
+
+#include "core/accel/embree_scene.h"
+#include "core/base/format.h"
+#include "core/base/fs.h"
+#include "core/base/log.h"
+#include "core/base/parallel.h"
+#include "core/base/stats.h"
+#include "core/camera/camera.h"
+#include "core/camera/filter.h"
+#include "core/image/image_io.h"
+#include "core/image/tonemap.h"
+#include "core/render/renderer.h"
+#include "core/run/run_dir.h"
+#include "core/sampling/sampler.h"
+#include "core/scene/load.h"
+
+namespace nrlab {
+
+namespace {
+
+/// The scene named (or inlined) under `scene`.
+Scene load_scene_from(const Config& cfg) {
+  Config node = cfg.node("scene");
+  if (node.is_map()) return load_scene(node.as_root("scene"), cfg.where("scene").file);
+  std::string spec = node.as<std::string>();
+  // A relative file path is relative to the config file that names it.
+  if (spec.rfind("builtin:", 0) != 0) spec = cfg.require_path("scene").string();
+  return load_scene(spec);
+}
+
+/// Errors when the camera sits inside a closed, outward-facing mesh whose material is
+/// single-sided: every ray would start inside a solid object.
+void check_camera_outside(const Scene& scene, const EmbreeScene& accel, const Vec3f& eye) {
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Mesh& mesh = scene.meshes[static_cast<size_t>(scene.instances[i].mesh)];
+    const Material& mat = scene.materials[static_cast<size_t>(mesh.material)];
+    if (mat.double_sided) continue;
+    double w = accel.winding_number(i, eye);
+    // ~1 means enclosed by an outward-oriented closed mesh (a room seen from inside has -1).
+    if (w > 0.5)
+      throw InputError(scene.source, format("the camera at {} is inside the closed object '{}' (winding number {:.3f});"
+                                            " move the camera, flip the object's normals, or give its material"
+                                            " double_sided: true if it is a room",
+                                            eye, scene.instances[i].name, w));
+  }
+}
+
+}  // namespace
+
+RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std::string& name_in) {
+  Stopwatch wall;
+  reset_stats();
+
+  // --- Read and validate the whole config before any heavy work -------------------------------
+  if (!cfg.has("scene")) cfg.fail("scene", "a render config needs a scene (builtin:NAME, a file, or a map)");
+  int threads = cfg.get<int>("threads", 0);
+  if (threads < 0) cfg.fail("threads", "must be >= 0 (0 = all cores)");
+  set_num_threads(threads);
+
+  Config film_cfg = cfg.child("film");
+  Vec2i resolution = film_cfg.get<Vec2i>("resolution", {256, 256});
+  if (resolution.x <= 0 || resolution.y <= 0 || resolution.x > 16384 || resolution.y > 16384)
+    film_cfg.fail("resolution", "must be two integers in [1, 16384]");
+  PixelFilter filter = PixelFilter::from_config(film_cfg);
+
+  std::unique_ptr<Sampler> sampler = create_sampler(cfg.child("sampler"));
+  std::unique_ptr<Integrator> integrator = create_integrator(cfg.child("integrator"));
+  RenderOptions render_options = RenderOptions::from_config(cfg.child("render"), sampler->samples_per_pixel());
+  AccelOptions accel_options = AccelOptions::from_config(cfg.child("accel"));
+
+  Config out_cfg = cfg.child("output");
+  std::string name = name_in.empty() ? out_cfg.get<std::string>("name", "render") : name_in;
+  bool write_exr = out_cfg.get<bool>("exr", true);
+  bool write_png = out_cfg.get<bool>("png", true);
+  bool write_variance = out_cfg.get<bool>("variance", true);
+  ToneMapOptions tone_map = ToneMapOptions::from_config(out_cfg);
+
+  std::optional<CameraDesc> camera_override;
+  if (cfg.has("camera")) camera_override = parse_camera(cfg.child("camera"));
+  std::string camera_name = cfg.get<std::string>("camera_name", "");
+
+  Scene scene;
+  {
+    ScopedTimer t("load_scene");
+    scene = load_scene_from(cfg);
+  }
+  cfg.check_unused();
+
+  // --- Camera ----------------------------------------------------------------------------------
+  CameraDesc cam_desc;
+  if (camera_override) {
+    cam_desc = *camera_override;
+  } else if (!camera_name.empty()) {
+    int i = scene.find_camera(camera_name);
+    if (i < 0) cfg.fail("camera_name", format("the scene has no camera called '{}'", camera_name));
+    cam_desc = scene.cameras[static_cast<size_t>(i)];
+  } else if (!scene.cameras.empty()) {
+    cam_desc = scene.cameras[0];
+  } else {
+    cfg.fail("camera", "the scene defines no camera; add a `camera:` section to the render config");
+  }
+  Camera camera(cam_desc, resolution);
+
+  // --- Acceleration structure ------------------------------------------------------------------
+  std::unique_ptr<EmbreeScene> accel;
+  {
+    ScopedTimer t("build_bvh");
+    accel = std::make_unique<EmbreeScene>(scene, accel_options);
+  }
+  check_camera_outside(scene, *accel, camera.position());
+
+  // --- Render ----------------------------------------------------------------------------------
+  RunDir run = RunDir::create("render", name, out);
+  run.write_config(cfg);
+  log_info("rendering {} ({} triangles) at {}x{}, {} spp, {}, {} threads", scene.name, scene.stats().triangles,
+           resolution.x, resolution.y, render_options.spp, integrator->to_string(), num_threads());
+  try {
+    RenderContext ctx{scene, *accel, camera};
+    Stopwatch render_watch;
+    RenderResult result = render(ctx, *integrator, *sampler, filter, render_options);
+    timer("render").add_seconds(render_watch.seconds());
+    EmbreeScene::flush_thread_counters();
+
+    // --- Outputs ---------------------------------------------------------------------------------
+    {
+      ScopedTimer t("write_outputs");
+      Image mean = result.film.mean();
+      if (write_exr) {
+        write_image(run / "image.exr", mean);
+        run.add_output("image_exr", "image.exr");
+      }
+      if (write_png) {
+        WriteOptions raw;
+        raw.ldr_encoding = LdrEncoding::Raw;  // to_display() already encoded the values
+        write_image(run / "image.png", integrator->to_display(mean, tone_map), raw);
+        run.add_output("image_png", "image.png");
+      }
+      if (write_variance) {
+        write_image(run / "variance.exr", result.film.variance_of_mean());
+        run.add_output("variance_exr", "variance.exr");
+      }
+    }
+
+    Json summary = make_summary("render", "ok", wall.seconds());
+    Json r = Json::object();
+    r.set("scene", scene.name);
+    r.set("scene_source", scene.source);
+    r.set("triangles", static_cast<int64_t>(scene.stats().triangles));
+    r.set("integrator", integrator->to_string());
+    r.set("sampler", sampler->to_string());
+    r.set("resolution", Json(Json::Array{resolution.x, resolution.y}));
+    r.set("spp_target", render_options.spp);
+    r.set("spp", result.spp_done);
+    r.set("render_seconds", result.seconds);
+    int64_t rays = result.counters.camera_rays + result.counters.secondary_rays;
+    r.set("rays", rays);
+    r.set("mrays_per_second", result.seconds > 0 ? static_cast<double>(rays) / result.seconds * 1e-6 : 0.0);
+    Json film = Json::object();
+    film.set("samples", result.film.stats().samples);
+    film.set("dropped_nan", result.film.stats().dropped_nan);
+    film.set("dropped_inf", result.film.stats().dropped_inf);
+    film.set("dropped_negative", result.film.stats().dropped_negative);
+    r.set("film", film);
+    summary.set("render", r);
+    write_summary(run, summary);
+    log_info("wrote {} ({:.2f} s, {} Mrays/s)", run.path().string(), wall.seconds(),
+             format("{:.2f}", r.at("mrays_per_second").as_number()));
+    return {run.path(), summary};
+  } catch (const std::exception& e) {
+    // Leave a record of the failure; the partial outputs were never renamed into place.
+    Json failed = make_summary("render", "failed", wall.seconds(), e.what());
+    write_summary(run, failed);
+    throw;
+  }
+}
+
+}  // namespace nrlab

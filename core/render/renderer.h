@@ -1,0 +1,35 @@
+// The render loop: tiles over all threads, one sampler clone per thread, each pixel sample
+// started at (pixel, sample index) so the image is bit-identical for any thread count.
+// Progressive: passes of samples until the target spp or the time budget is reached.
+#pragma once
+
+#include <cstdint>
+
+#include "core/camera/filter.h"
+#include "core/render/film.h"
+#include "core/render/integrator.h"
+
+namespace nrlab {
+
+struct RenderOptions {
+  int spp = 16;                    ///< target samples per pixel
+  double max_seconds = 0;          ///< time budget; 0 = none (render all spp)
+  int tile_size = 16;              ///< pixels per tile side
+  bool progress = true;            ///< show a progress bar
+
+  /// Reads `max_seconds` and `tile_size` from the render section (spp comes from the sampler).
+  static RenderOptions from_config(const Config& cfg, int spp);
+};
+
+struct RenderResult {
+  Film film;
+  int spp_done = 0;          ///< complete passes (every pixel has this many samples)
+  double seconds = 0;        ///< wall time of the loop
+  IntegratorCounters counters;
+};
+
+/// Renders `ctx.scene` through `ctx.camera` with `integrator`. `sampler` is cloned per thread.
+RenderResult render(const RenderContext& ctx, const Integrator& integrator, const Sampler& sampler,
+                    const PixelFilter& filter, const RenderOptions& options);
+
+}  // namespace nrlab

@@ -1,0 +1,71 @@
+// nrlab bench NAME: benchmarks that print figures and ratios measured side by side in one run.
+#include <charconv>
+#include <cstdio>
+
+#include "core/base/format.h"
+#include "core/scene/load.h"
+#include "scripts/bench/bench_embree.h"
+#include "scripts/cli/cli.h"
+
+namespace nrlab::cli {
+
+namespace {
+
+int parse_int_option(const Args& args, const std::string& name, int default_value, int lo, int hi) {
+  auto v = args.option(name);
+  if (!v) return default_value;
+  int n = 0;
+  auto [ptr, ec] = std::from_chars(v->data(), v->data() + v->size(), n);
+  if (ec != std::errc() || ptr != v->data() + v->size() || n < lo || n > hi)
+    throw ConfigError({"command line"}, "", format("--{} expects an integer in [{}, {}], got '{}'", name, lo, hi, *v));
+  return n;
+}
+
+int bench_embree(const Args& args) {
+  EmbreeBenchOptions o;
+  bool quick = args.flag("quick");
+  o.width = o.height = parse_int_option(args, "size", quick ? 128 : 512, 8, 8192);
+  o.repetitions = parse_int_option(args, "repetitions", quick ? 2 : 5, 1, 1000);
+  o.build_repetitions = quick ? 1 : 3;
+  int min_triangles = parse_int_option(args, "triangles", quick ? 100000 : 1000000, 1000, 100000000);
+  args.check_options_used();
+
+  Scene cornell = load_scene("builtin:cornell_box");
+  CameraDesc cornell_camera = cornell.cameras[0];
+  o.scenes.push_back({"cornell_box", std::move(cornell), cornell_camera});
+  Scene dense = make_dense_bench_scene(static_cast<size_t>(min_triangles));
+  CameraDesc dense_camera = dense.cameras[0];
+  o.scenes.push_back({format("dense ({} triangles)", dense.stats().triangles), std::move(dense), dense_camera});
+  return run_embree_bench(o);
+}
+
+int run_bench(const Args& args) {
+  if (args.positionals.size() != 1 || !args.overrides.empty())
+    throw ConfigError({"command line"}, "", "usage: nrlab bench embree [options] (see nrlab bench --help)");
+  const std::string& name = args.positionals[0];
+  if (name == "embree") return bench_embree(args);
+  throw ConfigError({"command line"}, "", format("unknown benchmark '{}'; known: embree", name));
+}
+
+}  // namespace
+
+void register_bench_command(CommandRegistry& r) {
+  r.add("bench", "run a benchmark", [] {
+    Command c;
+    c.summary = "run a benchmark and print its figures (embree)";
+    c.usage =
+        "Usage: nrlab bench embree [--quick] [--size N] [--repetitions N] [--triangles N] [--threads N]\n\n"
+        "embree: ray throughput (Mrays/s) of primary (coherent) and incoherent (cosine bounce)\n"
+        "rays through the single-ray and batched APIs, default and robust mode, with 1 and 2\n"
+        "threads, on the Cornell box and on a procedural scene of at least --triangles\n"
+        "triangles (default 1000000), plus BVH build times.\n"
+        "  --size N          N x N camera rays per pass (default 512)\n"
+        "  --repetitions N   timed passes per figure; best and median are printed (default 5)\n"
+        "  --quick           a smaller run (128 x 128, 100k triangles, 2 repetitions)\n";
+    c.value_options = {"size", "repetitions", "triangles"};
+    c.run = run_bench;
+    return c;
+  });
+}
+
+}  // namespace nrlab::cli

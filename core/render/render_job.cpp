@@ -74,6 +74,7 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
   bool write_exr = out_cfg.get<bool>("exr", true);
   bool write_png = out_cfg.get<bool>("png", true);
   bool write_variance = out_cfg.get<bool>("variance", true);
+  bool png_alpha = out_cfg.get<bool>("png_alpha", false);
   ToneMapOptions tone_map = ToneMapOptions::from_config(out_cfg);
 
   std::optional<CameraDesc> camera_override;
@@ -133,7 +134,12 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
       if (write_png) {
         WriteOptions raw;
         raw.ldr_encoding = LdrEncoding::Raw;  // to_display() already encoded the values
-        write_image(run / "image.png", integrator->to_display(mean, tone_map), raw);
+        // The PNG is for viewing: opaque unless asked for coverage as alpha (datasets).
+        Image display = integrator->to_display(mean, tone_map).with_channels(png_alpha ? 4 : 3);
+        if (png_alpha)
+          for (int y = 0; y < display.height(); ++y)
+            for (int x = 0; x < display.width(); ++x) display.at(x, y, 3) = mean.at(x, y, 3);
+        write_image(run / "image.png", display, raw);
         run.add_output("image_png", "image.png");
       }
       if (write_variance) {

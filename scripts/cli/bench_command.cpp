@@ -35,7 +35,7 @@ int bench_embree(const Args& args) {
   o.scenes.push_back({"cornell_box", std::move(cornell), cornell_camera});
   Scene dense = make_dense_bench_scene(static_cast<size_t>(min_triangles));
   CameraDesc dense_camera = dense.cameras[0];
-  o.scenes.push_back({format("dense ({} triangles)", dense.stats().triangles), std::move(dense), dense_camera});
+  o.scenes.push_back({"dense", std::move(dense), dense_camera});
   return run_embree_bench(o);
 }
 

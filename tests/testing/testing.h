@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/base/fs.h"
+#include "core/math/vector.h"
 
 namespace nrlab::testing {
 
@@ -27,6 +28,12 @@ class ScratchDir {
  private:
   std::filesystem::path m_path;
 };
+
+/// EXPECTs every component of `a` within `tol` of `b` (failures print both vectors).
+inline void expect_near(const Vec3f& a, const Vec3f& b, float tol = 1e-5f) {
+  EXPECT_TRUE(std::fabs(a.x - b.x) <= tol && std::fabs(a.y - b.y) <= tol && std::fabs(a.z - b.z) <= tol)
+      << a << " vs " << b << " (tolerance " << tol << ")";
+}
 
 /// EXPECT that `statement` throws E whose what() contains `substring`.
 #define NR_EXPECT_THROW_MSG(statement, E, substring)                                   \

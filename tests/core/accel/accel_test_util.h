@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/math/frame.h"
+#include "core/scene/primitives.h"
 #include "core/scene/scene.h"
 
 namespace nrlab::testing {
@@ -48,50 +49,17 @@ class TestRng {
   uint64_t m_state;
 };
 
-/// An icosphere: the icosahedron subdivided `subdivisions` times, vertices projected onto the
-/// sphere; shared vertices (watertight), counter-clockwise seen from outside, unit normals.
+/// The scene library's icosphere (core/scene/primitives.h): shared vertices (watertight),
+/// counter-clockwise seen from outside, unit normals; material 0.
 inline Mesh make_icosphere(int subdivisions, float radius = 1.f, const Vec3f& center = Vec3f(0.f)) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Vec3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
-                          {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
-                          {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<Vec3u> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                          {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                          {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                          {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (auto& p : v) p = normalize(p);
-  for (int s = 0; s < subdivisions; ++s) {
-    std::map<std::pair<uint32_t, uint32_t>, uint32_t> midpoints;
-    auto mid = [&](uint32_t a, uint32_t b) {
-      auto key = std::minmax(a, b);
-      auto it = midpoints.find(key);
-      if (it != midpoints.end()) return it->second;
-      v.push_back(normalize((v[a] + v[b]) * 0.5));
-      uint32_t i = static_cast<uint32_t>(v.size() - 1);
-      midpoints[key] = i;
-      return i;
-    };
-    std::vector<Vec3u> next;
-    for (const Vec3u& tri : f) {
-      uint32_t a = mid(tri.x, tri.y), b = mid(tri.y, tri.z), c = mid(tri.z, tri.x);
-      next.insert(next.end(), {{tri.x, a, c}, {tri.y, b, a}, {tri.z, c, b}, {a, b, c}});
-    }
-    f = std::move(next);
-  }
-  Mesh m;
-  m.name = "icosphere";
-  for (const auto& p : v) {
-    m.positions.push_back(Vec3f(p * static_cast<double>(radius)) + center);
-    m.normals.push_back(Vec3f(p));
-  }
-  m.triangles = f;
+  Mesh m = nrlab::make_icosphere(center, radius, subdivisions);
   m.material = 0;
   return m;
 }
 
 /// The box [lo, hi] with each face split into n x n quads (two triangles each), outward
 /// counter-clockwise. Vertices on shared edges are repeated with identical coordinates.
-inline Mesh make_box(const Vec3f& lo, const Vec3f& hi, int n = 1) {
+inline Mesh make_grid_box(const Vec3f& lo, const Vec3f& hi, int n = 1) {
   Mesh m;
   m.name = "box";
   m.material = 0;

@@ -12,7 +12,7 @@
 namespace nrlab {
 namespace {
 
-using testing::make_box;
+using testing::make_grid_box;
 using testing::make_icosphere;
 using testing::make_scene;
 using testing::TestRng;
@@ -98,7 +98,7 @@ TEST(ClosestPoint, BoxExactly) {
   for (bool robust : {false, true}) {
     AccelOptions o;
     o.robust = robust;
-    const Mesh box = make_box(lo, hi, 3);
+    const Mesh box = make_grid_box(lo, hi, 3);
     EmbreeScene accel(make_scene(box), o);
     TestRng rng(2);
     for (int i = 0; i < 5000; ++i) {
@@ -166,7 +166,7 @@ TEST(ClosestPoint, SphereWithinTheTessellationError) {
 }
 
 TEST(ClosestPoint, MaxDistanceAndNonFinite) {
-  EmbreeScene accel(make_scene(make_box(Vec3f(-1.f), Vec3f(1.f))));
+  EmbreeScene accel(make_scene(make_grid_box(Vec3f(-1.f), Vec3f(1.f))));
   EXPECT_FALSE(accel.closest_point(Vec3f(5.f, 0.f, 0.f), 3.9f));
   std::optional<ClosestPoint> cp = accel.closest_point(Vec3f(5.f, 0.f, 0.f), 4.1f);
   ASSERT_TRUE(cp);
@@ -182,7 +182,7 @@ TEST(ClosestPoint, MaxDistanceAndNonFinite) {
 TEST(ClosestPoint, InstancesWithNonSimilarityTransforms) {
   // A box used by three instances (so Embree instances them): sheared, anisotropically
   // scaled, mirrored. The answer must match brute force over the world-space triangles.
-  Mesh box = make_box(Vec3f(-1.f), Vec3f(1.f), 2);
+  Mesh box = make_grid_box(Vec3f(-1.f), Vec3f(1.f), 2);
   Matrix4 shear = Matrix4::identity();
   shear.m[0][1] = 0.8f;
   shear.m[1][2] = -0.4f;

@@ -21,7 +21,7 @@
 namespace nrlab {
 namespace {
 
-using testing::make_box;
+using testing::make_grid_box;
 using testing::make_icosphere;
 using testing::make_scene;
 using testing::TestRng;
@@ -184,7 +184,7 @@ TEST(EmbreeScene, GrazingRaysInAFacePlane) {
   // Documented outcome: a ray lying in the plane of a face never hits that face (Embree's
   // determinant is 0), but it may hit the faces it crosses at the shared edge, with a finite
   // t and normal. A ray just above the face misses the box entirely.
-  Mesh box = make_box(Vec3f(-1.f), Vec3f(1.f), 2);
+  Mesh box = make_grid_box(Vec3f(-1.f), Vec3f(1.f), 2);
   for (bool robust : {false, true}) {
     EmbreeScene accel(make_scene(box), options(robust));
     // In the plane z = 1, through the face's interior and along its edge line y = 1.
@@ -208,7 +208,7 @@ TEST(EmbreeScene, GrazingRaysInAFacePlane) {
 }
 
 TEST(EmbreeScene, InvalidRaysMissWithoutReachingEmbree) {
-  EmbreeScene accel(make_scene(make_box(Vec3f(-1.f), Vec3f(1.f))));
+  EmbreeScene accel(make_scene(make_grid_box(Vec3f(-1.f), Vec3f(1.f))));
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const Vec3f o(0.f, 0.f, -5.f), d(0.f, 0.f, 1.f);
   std::vector<Ray> rays = {
@@ -234,7 +234,7 @@ TEST(EmbreeScene, InvalidRaysMissWithoutReachingEmbree) {
   EmbreeScene::flush_thread_counters();
   EXPECT_EQ(counter("embree.invalid_rays").value() - invalid_before, 2 * n_invalid);
   for (BatchApi api : {BatchApi::Auto, BatchApi::Stream, BatchApi::Packet}) {
-    EmbreeScene batched(make_scene(make_box(Vec3f(-1.f), Vec3f(1.f))), options(false, api));
+    EmbreeScene batched(make_scene(make_grid_box(Vec3f(-1.f), Vec3f(1.f))), options(false, api));
     std::vector<std::optional<Hit>> hits(rays.size());
     std::vector<uint8_t> occ(rays.size(), 7);
     const int64_t before = counter("embree.invalid_rays").value();
@@ -258,7 +258,7 @@ TEST(EmbreeScene, InvalidRaysMissWithoutReachingEmbree) {
 
 /// Spheres and boxes; mesh 0 is used by three instances (one mirrored, one sheared).
 Scene mixed_scene() {
-  std::vector<Mesh> meshes = {make_icosphere(3, 1.f), make_box(Vec3f(-1.f), Vec3f(1.f), 3),
+  std::vector<Mesh> meshes = {make_icosphere(3, 1.f), make_grid_box(Vec3f(-1.f), Vec3f(1.f), 3),
                               make_icosphere(2, 0.5f, Vec3f(0.f, 3.f, 0.f))};
   Matrix4 shear = Matrix4::identity();
   shear.m[0][1] = 0.5f;
@@ -390,7 +390,7 @@ TEST(EmbreeScene, DegenerateTrianglesAreSkippedAndIndicesStayRight) {
       {2, 2, 2},  // a point
       {3, 5, 4},  // good
   };
-  Mesh tiny = make_box(Vec3f(0.f), Vec3f(1e-30f), 1);  // every edge squares to zero in float
+  Mesh tiny = make_grid_box(Vec3f(0.f), Vec3f(1e-30f), 1);  // every edge squares to zero in float
   for (bool instanced : {false, true}) {
     std::vector<std::pair<int, Transform>> inst = {{0, Transform()}, {1, Transform()}};
     if (instanced) inst.push_back({0, Transform::translate(Vec3f(0, 0, 5))});
@@ -427,10 +427,10 @@ TEST(EmbreeScene, EmptyAndBrokenScenes) {
   EXPECT_EQ(accel.triangle_count(), 0u);
   EXPECT_FALSE(accel.intersect(Ray{Vec3f(0.f), Vec3f(0, 0, 1), 0, kInfinity}));
   EXPECT_FALSE(accel.closest_point(Vec3f(0.f)));
-  Scene bad = make_scene(make_box(Vec3f(-1.f), Vec3f(1.f)));
+  Scene bad = make_scene(make_grid_box(Vec3f(-1.f), Vec3f(1.f)));
   bad.instances[0].mesh = 3;
   NR_EXPECT_THROW_MSG(EmbreeScene{bad}, InputError, "refers to mesh 3");
-  Scene bad_index = make_scene(make_box(Vec3f(-1.f), Vec3f(1.f)));
+  Scene bad_index = make_scene(make_grid_box(Vec3f(-1.f), Vec3f(1.f)));
   bad_index.meshes[0].triangles[0].y = 999;
   NR_EXPECT_THROW_MSG(EmbreeScene{bad_index}, InputError, "refers to vertex 999");
 }

@@ -11,7 +11,7 @@
 namespace nrlab {
 namespace {
 
-using testing::make_box;
+using testing::make_grid_box;
 using testing::make_icosphere;
 using testing::make_scene;
 using testing::TestRng;
@@ -126,7 +126,7 @@ TEST(Interaction, MirroredInstanceKeepsOutwardNormals) {
 /// An icosphere and a box around the origin, plus a mesh used twice (so both the baked and the
 /// instanced error paths are exercised), scaled by `scale` and moved by `offset`.
 Scene spawn_test_scene(float scale, const Vec3f& offset) {
-  std::vector<Mesh> meshes = {make_icosphere(3, 1.f), make_box(Vec3f(-1.f), Vec3f(1.f), 4),
+  std::vector<Mesh> meshes = {make_icosphere(3, 1.f), make_grid_box(Vec3f(-1.f), Vec3f(1.f), 4),
                               make_icosphere(2, 0.5f)};
   const Transform place = Transform::translate(offset) * Transform::scale(scale);
   return make_scene(

@@ -12,7 +12,7 @@
 namespace nrlab {
 namespace {
 
-using testing::make_box;
+using testing::make_grid_box;
 using testing::make_icosphere;
 using testing::make_scene;
 using testing::make_torus;
@@ -42,7 +42,7 @@ TEST(WindingNumber, OneInsideZeroOutsideOfClosedMeshes) {
     EXPECT_NEAR(winding_number(sphere, xf, xf.point(Vec3f(0, 0, 2))), 0.0, 1e-6);
   }
   // An open mesh (one face of a box missing) gives a fractional value, never NaN.
-  Mesh open = make_box(Vec3f(-1.f), Vec3f(1.f));
+  Mesh open = make_grid_box(Vec3f(-1.f), Vec3f(1.f));
   open.triangles.pop_back();
   open.triangles.pop_back();
   const double w = winding_number(open, Transform(), Vec3f(0.f));
@@ -51,7 +51,7 @@ TEST(WindingNumber, OneInsideZeroOutsideOfClosedMeshes) {
 }
 
 TEST(WindingNumber, ExactlyOnTheSurface) {
-  const Mesh box = make_box(Vec3f(-1.f), Vec3f(1.f), 2);
+  const Mesh box = make_grid_box(Vec3f(-1.f), Vec3f(1.f), 2);
   // On a face: half. On an edge: a quarter. At a corner: an eighth (the interior angles).
   EXPECT_NEAR(winding_number(box, Transform(), Vec3f(1.f, 0.3f, -0.2f)), 0.5, 1e-9);
   EXPECT_NEAR(winding_number(box, Transform(), Vec3f(1.f, 0.f, 0.f)), 0.5, 1e-9);  // a grid vertex
@@ -60,7 +60,7 @@ TEST(WindingNumber, ExactlyOnTheSurface) {
 }
 
 TEST(WindingNumber, CameraInsideAClosedObject) {
-  Scene room = make_scene(make_box(Vec3f(-5.f), Vec3f(5.f), 1));
+  Scene room = make_scene(make_grid_box(Vec3f(-5.f), Vec3f(5.f), 1));
   const Vec3f camera(0.5f, 1.f, 4.f), outside(0.5f, 1.f, 6.f);
   EXPECT_NEAR(winding_number(room, camera), 1.0, 1e-9);
   EXPECT_NEAR(winding_number(room, outside), 0.0, 1e-9);
@@ -75,7 +75,7 @@ TEST(WindingNumber, CameraInsideAClosedObject) {
 Scene vote_scene() {
   std::vector<Mesh> meshes = {make_icosphere(2, 1.f, Vec3f(-3.f, 0, 0)),
                               make_torus(1.5f, 0.5f, 24, 12),
-                              make_box(Vec3f(-0.7f), Vec3f(0.7f), 2)};
+                              make_grid_box(Vec3f(-0.7f), Vec3f(0.7f), 2)};
   return make_scene(
       std::move(meshes),
       {{0, Transform()},
@@ -120,7 +120,7 @@ TEST(InsideByParity, GridThroughVerticesAndEdges) {
   // A box whose vertices lie on the grid of step 0.5; query points on the grid of step 0.25
   // include its vertices, edge and face points (distance 0) and points whose rays along grid
   // directions pass exactly through vertices and edges.
-  const Mesh box = make_box(Vec3f(-1.f), Vec3f(1.f), 4);
+  const Mesh box = make_grid_box(Vec3f(-1.f), Vec3f(1.f), 4);
   EmbreeScene accel(make_scene(box), [] {
     AccelOptions o;
     o.robust = true;
@@ -157,7 +157,7 @@ TEST(InsideByParity, GridThroughVerticesAndEdges) {
 }
 
 TEST(InsideByParity, CrossingsThroughAVertexAndAnEdge) {
-  EmbreeScene accel(make_scene(make_box(Vec3f(-1.f), Vec3f(1.f), 2)), [] {
+  EmbreeScene accel(make_scene(make_grid_box(Vec3f(-1.f), Vec3f(1.f), 2)), [] {
     AccelOptions o;
     o.robust = true;
     return o;

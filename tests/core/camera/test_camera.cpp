@@ -9,11 +9,7 @@
 namespace nrlab {
 namespace {
 
-void expect_near(const Vec3f& a, const Vec3f& b, float tol) {
-  EXPECT_NEAR(a.x, b.x, tol);
-  EXPECT_NEAR(a.y, b.y, tol);
-  EXPECT_NEAR(a.z, b.z, tol);
-}
+using testing::expect_near;
 
 TEST(Camera, CentreRayAndFieldOfView) {
   CameraDesc d;

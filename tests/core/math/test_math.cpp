@@ -11,11 +11,7 @@
 namespace nrlab {
 namespace {
 
-void expect_near(const Vec3f& a, const Vec3f& b, float tol) {
-  EXPECT_NEAR(a.x, b.x, tol);
-  EXPECT_NEAR(a.y, b.y, tol);
-  EXPECT_NEAR(a.z, b.z, tol);
-}
+using testing::expect_near;
 
 TEST(Vector, Basics) {
   Vec3f a(1, 2, 3), b(4, 5, 6);

@@ -163,11 +163,7 @@ std::string write_png(const fs::path& path, int w, int h, int channels,
   return read_file(path);
 }
 
-void expect_near(const Vec3f& a, const Vec3f& b, float tol = 1e-5f) {
-  EXPECT_NEAR(a.x, b.x, tol) << a << " vs " << b;
-  EXPECT_NEAR(a.y, b.y, tol) << a << " vs " << b;
-  EXPECT_NEAR(a.z, b.z, tol) << a << " vs " << b;
-}
+using testing::expect_near;
 
 const std::vector<float> kTriangle = {0, 0, 0, 1, 0, 0, 0, 1, 0};
 

@@ -30,11 +30,7 @@ struct LogCapture {
   std::vector<std::string> warnings;
 };
 
-void expect_near(const Vec3f& a, const Vec3f& b, float tol = 1e-5f) {
-  EXPECT_NEAR(a.x, b.x, tol) << a << " vs " << b;
-  EXPECT_NEAR(a.y, b.y, tol) << a << " vs " << b;
-  EXPECT_NEAR(a.z, b.z, tol) << a << " vs " << b;
-}
+using testing::expect_near;
 
 const Mesh& mesh_named(const Scene& s, const std::string& name) {
   for (const Mesh& m : s.meshes)

@@ -1,0 +1,169 @@
+// The film's guards and variance, the renderer's determinism across thread counts and its
+// time budget, and ambient occlusion against an analytic answer.
+// nrlab-test-labels: unit statistical
+#include <cmath>
+
+#include "core/accel/embree_scene.h"
+#include "core/base/log.h"
+#include "core/base/parallel.h"
+#include "core/camera/camera.h"
+#include "core/config/config.h"
+#include "core/render/film.h"
+#include "core/render/renderer.h"
+#include "core/sampling/sampler.h"
+#include "core/scene/load.h"
+#include "tests/testing/testing.h"
+
+namespace nrlab {
+namespace {
+
+TEST(Film, DropsAndCountsBadSamples) {
+  Film film({2, 1}, true);
+  FilmStats s;
+  EXPECT_TRUE(film.add_sample(0, 0, {1, 2, 3}, 1, s));
+  EXPECT_FALSE(film.add_sample(0, 0, {std::nanf(""), 0, 0}, 1, s));
+  EXPECT_FALSE(film.add_sample(0, 0, {INFINITY, 0, 0}, 1, s));
+  EXPECT_FALSE(film.add_sample(0, 0, {-1e-3f, 0, 0}, 1, s));
+  EXPECT_FALSE(film.add_sample(0, 0, {1, 1, 1}, std::nanf(""), s));
+  EXPECT_TRUE(film.add_sample(0, 0, {3, 2, 1}, 0, s));
+  film.merge_stats(s);
+  EXPECT_EQ(film.stats().samples, 6);
+  EXPECT_EQ(film.stats().dropped_nan, 2);
+  EXPECT_EQ(film.stats().dropped_inf, 1);
+  EXPECT_EQ(film.stats().dropped_negative, 1);
+  Image mean = film.mean();
+  EXPECT_TRUE(mean.all_finite());
+  EXPECT_FLOAT_EQ(mean.at(0, 0, 0), 2.f);
+  EXPECT_FLOAT_EQ(mean.at(0, 0, 3), 0.5f);
+  EXPECT_FLOAT_EQ(mean.at(1, 0, 0), 0.f);  // no samples: zero, not NaN
+  // Data films (normals) accept negative values.
+  Film data({1, 1}, false);
+  FilmStats ds;
+  EXPECT_TRUE(data.add_sample(0, 0, {-1, 0, 0}, 1, ds));
+}
+
+TEST(Film, VarianceOfTheMeanMatchesTheSamples) {
+  Film film({1, 1}, true);
+  FilmStats s;
+  // Values 1..10: sample variance 55/6, variance of the mean 55/60.
+  for (int i = 1; i <= 10; ++i) film.add_sample(0, 0, Rgb(static_cast<float>(i)), 1, s);
+  EXPECT_NEAR(film.variance_of_mean().at(0, 0, 0), 55.0 / 60.0, 1e-6);
+}
+
+struct Fixture {
+  Scene scene;
+  std::unique_ptr<EmbreeScene> accel;
+  std::unique_ptr<Camera> camera;
+};
+
+Fixture make_fixture(const std::string& spec, Vec2i res) {
+  Fixture f;
+  f.scene = load_scene(spec);
+  f.accel = std::make_unique<EmbreeScene>(f.scene);
+  f.camera = std::make_unique<Camera>(f.scene.cameras[0], res);
+  return f;
+}
+
+Config yaml(const std::string& text) { return Config::parse(text, "<test>", ""); }
+
+TEST(Renderer, BitIdenticalForAnyThreadCount) {
+  set_log_level(LogLevel::Warn);
+  Fixture f = make_fixture("builtin:cornell_box", {40, 30});
+  RenderContext ctx{f.scene, *f.accel, *f.camera};
+  PixelFilter filter = PixelFilter::from_config(yaml("filter: gaussian"));
+  for (const auto& type : sampler_registry().names()) {
+    auto sampler = create_sampler(yaml("type: " + type + "\nspp: 8\n"));
+    auto integrator = create_integrator(yaml("type: ao\nsamples: 2\n"));
+    RenderOptions o;
+    o.spp = 8;
+    o.progress = false;
+    std::vector<float> first;
+    for (int threads : {1, 2, 3}) {
+      set_num_threads(threads);
+      o.tile_size = threads == 3 ? 7 : 16;  // tile size does not matter either
+      Image img = render(ctx, *integrator, *sampler, filter, o).film.mean();
+      if (first.empty()) first = img.values();
+      else EXPECT_EQ(img.values(), first) << type << " with " << threads << " threads";
+    }
+  }
+  set_num_threads(0);
+  set_log_level(LogLevel::Info);
+}
+
+TEST(Renderer, TimeBudgetStopsAfterAPass) {
+  Fixture f = make_fixture("builtin:cornell_box", {16, 16});
+  RenderContext ctx{f.scene, *f.accel, *f.camera};
+  auto sampler = create_sampler(yaml("spp: 100000\n"));
+  auto integrator = create_integrator(yaml("type: ao\n"));
+  RenderOptions o;
+  o.spp = 100000;
+  o.max_seconds = 0.05;
+  o.progress = false;
+  RenderResult r = render(ctx, *integrator, *sampler, PixelFilter{}, o);
+  EXPECT_GE(r.spp_done, 1);
+  EXPECT_LT(r.spp_done, 100000);
+  // Every pixel has exactly spp_done samples: passes are never cut short.
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) ASSERT_EQ(r.film.sample_count(x, y), static_cast<uint32_t>(r.spp_done));
+}
+
+TEST(AmbientOcclusion, MatchesTheAnalyticDiskOccluder) {
+  // A floor point under a disk of radius R at height h (centred above it) sees the disk in a
+  // cone of half-angle a = atan(R / h); the cosine-weighted fraction of that cone is sin^2(a),
+  // so AO = 1 - R^2 / (R^2 + h^2). The camera looks straight down at the centre with a tiny
+  // field of view (pixels within 0.2% of h of the centre: the AO there differs from the centre
+  // value by < 1e-5).
+  const float R = 1.f, h = 1.f;
+  std::string scene = format(
+      "materials: [{{name: m}}]\n"
+      "objects:\n"
+      "  - {{type: quad, size: [100, 100], material: m}}\n"
+      "  - {{type: disk, center: [0, {}, 0], normal: [0, -1, 0], radius: {}, segments: 4096, material: m}}\n"
+      "camera: {{position: [0, 0.5, 0], look_at: [0, 0, 0], up: [0, 0, -1], fov: 0.2}}\n",
+      h, R);
+  testing::ScratchDir dir;
+  auto path = dir.write("disk.yaml", scene);
+  Fixture f = make_fixture(path.string(), {8, 8});
+  RenderContext ctx{f.scene, *f.accel, *f.camera};
+  auto sampler = create_sampler(yaml("type: independent\nspp: 64\nseed: 3\n"));
+  auto integrator = create_integrator(yaml("type: ao\nsamples: 64\nnormal: geometric\n"));
+  RenderOptions o;
+  o.spp = 64;
+  o.progress = false;
+  Image img = render(ctx, *integrator, *sampler, PixelFilter{}, o).film.mean();
+  double mean = 0;
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x) mean += img.at(x, y, 0) / 64.0;
+  double expected = 1.0 - R * R / (R * R + h * h);
+  // The disk is a 4096-gon: its area is smaller than the circle's by a relative 4e-7.
+  // Independent Bernoulli trials: n = 64 pixels x 64 spp x 64 rays; 4 sigma (false-failure
+  // rate 6e-5).
+  double n = 64.0 * 64 * 64, sigma = std::sqrt(expected * (1 - expected) / n);
+  EXPECT_NEAR(mean, expected, 4 * sigma + 1e-5) << "sigma " << sigma;
+  RecordProperty("ao_mean", std::to_string(mean));
+}
+
+TEST(AmbientOcclusion, ClosedRoomIsFullyOccludedAndOpenPlaneIsNot) {
+  testing::ScratchDir dir;
+  auto closed = dir.write("closed.yaml",
+                          "materials: [{name: m}]\nobjects: [{type: box, size: [2, 2, 2], flip_normals: true, material: m}]\n"
+                          "camera: {position: [0, 0, 0.5], look_at: [0, 0, -1]}\n");
+  auto open = dir.write("open.yaml",
+                        "materials: [{name: m}]\nobjects: [{type: quad, size: [10, 10], material: m}]\n"
+                        "camera: {position: [0, 3, 0.1], look_at: [0, 0, 0]}\n");
+  for (auto [path, value] : {std::pair{closed, 0.f}, std::pair{open, 1.f}}) {
+    Fixture f = make_fixture(path.string(), {8, 8});
+    RenderContext ctx{f.scene, *f.accel, *f.camera};
+    auto sampler = create_sampler(yaml("spp: 4\n"));
+    auto integrator = create_integrator(yaml("type: ao\nsamples: 16\n"));
+    RenderOptions o;
+    o.spp = 4;
+    o.progress = false;
+    Image img = render(ctx, *integrator, *sampler, PixelFilter{}, o).film.mean();
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 8; ++x) EXPECT_EQ(img.at(x, y, 0), value) << path;
+  }
+}
+
+}  // namespace
+}  // namespace nrlab

@@ -16,6 +16,24 @@ namespace nrlab::obj {
 /// The whitespace-separated tokens of `line` (views into it).
 std::vector<std::string_view> tokenize(std::string_view line);
 
+/// Calls body(line, tokens, line_number) for every line of `text` that has tokens once its
+/// comment ('#' to the end of the line) is removed; line numbers are 1-based.
+template <class Body>
+void for_each_statement(std::string_view text, Body&& body) {
+  size_t pos = 0;
+  int line_no = 0;
+  while (pos < text.size()) {
+    size_t eol = text.find('\n', pos);
+    if (eol == std::string_view::npos) eol = text.size();
+    std::string_view line = text.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_no;
+    if (size_t hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
+    const auto tokens = tokenize(line);
+    if (!tokens.empty()) body(line, tokens, line_no);
+  }
+}
+
 /// `s` as a float; InputError at `where` naming the token when it is not a finite number.
 float parse_float(std::string_view s, const SourceLocation& where);
 

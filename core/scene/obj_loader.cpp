@@ -189,18 +189,7 @@ Mesh ObjParser::finish(MeshBuilder& b) {
 void ObjParser::run(const Transform& world_from_file) {
   const std::string text = read_file(m_file);
   std::set<std::string> warned;
-  size_t pos = 0;
-  int line_no = 0;
-  while (pos < text.size()) {
-    // One line (comments stripped) and its location.
-    size_t eol = text.find('\n', pos);
-    if (eol == std::string::npos) eol = text.size();
-    std::string_view line(text.data() + pos, eol - pos);
-    pos = eol + 1;
-    ++line_no;
-    if (size_t hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
-    const auto t = obj::tokenize(line);
-    if (t.empty()) continue;
+  obj::for_each_statement(text, [&](std::string_view line, const std::vector<std::string_view>& t, int line_no) {
     const SourceLocation at{m_file.string(), line_no};
     auto rest = [&] {
       return t.size() < 2
@@ -245,7 +234,7 @@ void ObjParser::run(const Transform& world_from_file) {
     } else if (warned.insert(std::string(t[0])).second) {
       log_warn("{}: OBJ statement '{}' is not supported and is ignored", at.to_string(), t[0]);
     }
-  }
+  });
 
   // Meshes with their instances.
   size_t n_added = 0;

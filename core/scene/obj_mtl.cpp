@@ -137,18 +137,7 @@ void read_mtl(const fs::path& file, const SourceLocation& where,
   auto flush = [&] {
     if (current) out[current->name] = finish(*current);
   };
-  size_t pos = 0;
-  int line_no = 0;
-  while (pos < text.size()) {
-    // One line (without '\r'), its tokens and its location.
-    size_t eol = text.find('\n', pos);
-    if (eol == std::string::npos) eol = text.size();
-    std::string_view line(text.data() + pos, eol - pos);
-    pos = eol + 1;
-    ++line_no;
-    if (size_t hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
-    const auto t = tokenize(line);
-    if (t.empty()) continue;
+  for_each_statement(text, [&](std::string_view line, const std::vector<std::string_view>& t, int line_no) {
     const SourceLocation at{file.string(), line_no};
     const std::string key = to_lower(t[0]);
 
@@ -159,7 +148,7 @@ void read_mtl(const fs::path& file, const SourceLocation& where,
       current->name =
           std::string(trim(line.substr(static_cast<size_t>(t[1].data() - line.data()))));
       current->where = at;
-      continue;
+      return;
     }
     if (!current) throw InputError(at, format("'{}' before the first newmtl", t[0]));
     RawMtl& r = *current;
@@ -190,7 +179,7 @@ void read_mtl(const fs::path& file, const SourceLocation& where,
     }
     if ((key == "d" || key == "tr") && !(r.d >= 0.f && r.d <= 1.f))
       throw InputError(at, format("dissolve {} is not in [0, 1]", r.d));
-  }
+  });
   flush();
 }
 

@@ -20,10 +20,11 @@ int run_render(const Args& args) {
   std::string name = std::filesystem::path(args.positionals[0]).stem().string();
   if (cfg.has("output") && cfg.child("output").has("name")) name.clear();  // output.name wins
   RenderJobResult r = run_render_job(cfg, args.out, name);
-  std::printf("outputs in %s\n", r.run_dir.string().c_str());
+  std::filesystem::path dir = std::filesystem::absolute(r.run_dir).lexically_normal();
+  std::printf("outputs in %s\n", dir.string().c_str());
   for (const auto& [kind, file] : r.summary.at("outputs").as_object())
-    std::printf("  %-13s %s\n", kind.c_str(), (r.run_dir / file.as_string()).string().c_str());
-  std::printf("  %-13s %s\n", "summary", (r.run_dir / "summary.json").string().c_str());
+    std::printf("  %-13s %s\n", kind.c_str(), (dir / file.as_string()).string().c_str());
+  std::printf("  %-13s %s\n", "summary", (dir / "summary.json").string().c_str());
   return 0;
 }
 

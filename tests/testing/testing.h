@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "core/base/fs.h"
 #include "core/math/vector.h"
@@ -28,6 +30,20 @@ class ScratchDir {
  private:
   std::filesystem::path m_path;
 };
+
+/// Collects the warnings logged while it is alive (and keeps them off stderr).
+struct LogCapture {
+  LogCapture();
+  ~LogCapture();
+  LogCapture(const LogCapture&) = delete;
+  LogCapture& operator=(const LogCapture&) = delete;
+  /// Number of warnings containing `s`.
+  size_t count(std::string_view s) const;
+  std::vector<std::string> warnings;
+};
+
+/// Standard base64 (RFC 4648, with padding), for data URIs in test files.
+std::string base64(const std::string& bytes);
 
 /// EXPECTs every component of `a` within `tol` of `b` (failures print both vectors).
 inline void expect_near(const Vec3f& a, const Vec3f& b, float tol = 1e-5f) {

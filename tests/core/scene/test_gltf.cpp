@@ -30,20 +30,7 @@ Json arr(std::initializer_list<Json> v) {
   return Json(Json::Array(v));
 }
 
-std::string base64(const std::string& in) {
-  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (size_t i = 0; i < in.size(); i += 3) {
-    uint32_t v = static_cast<uint8_t>(in[i]) << 16;
-    if (i + 1 < in.size()) v |= static_cast<uint8_t>(in[i + 1]) << 8;
-    if (i + 2 < in.size()) v |= static_cast<uint8_t>(in[i + 2]);
-    out += k[(v >> 18) & 63];
-    out += k[(v >> 12) & 63];
-    out += i + 1 < in.size() ? k[(v >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? k[v & 63] : '=';
-  }
-  return out;
-}
+using testing::base64;
 
 template <class T>
 std::string bytes_of(const std::vector<T>& v) {
@@ -135,21 +122,7 @@ class GltfBuilder {
   std::string m_bin;
 };
 
-/// Collects warnings while alive.
-struct LogCapture {
-  LogCapture() {
-    set_log_sink([this](LogLevel l, std::string_view m) {
-      if (l == LogLevel::Warn) warnings.emplace_back(m);
-    });
-  }
-  ~LogCapture() { set_log_sink({}); }
-  size_t count(std::string_view s) const {
-    size_t n = 0;
-    for (const auto& w : warnings) n += w.find(s) != std::string::npos;
-    return n;
-  }
-  std::vector<std::string> warnings;
-};
+using testing::LogCapture;
 
 /// Writes an 8-bit PNG with OpenImageIO and returns its bytes.
 std::string write_png(const fs::path& path, int w, int h, int channels,

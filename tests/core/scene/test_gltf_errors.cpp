@@ -16,20 +16,7 @@ namespace {
 
 using testing::ScratchDir;
 
-std::string base64(const std::string& in) {
-  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (size_t i = 0; i < in.size(); i += 3) {
-    uint32_t v = static_cast<uint8_t>(in[i]) << 16;
-    if (i + 1 < in.size()) v |= static_cast<uint8_t>(in[i + 1]) << 8;
-    if (i + 2 < in.size()) v |= static_cast<uint8_t>(in[i + 2]);
-    out += k[(v >> 18) & 63];
-    out += k[(v >> 12) & 63];
-    out += i + 1 < in.size() ? k[(v >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? k[v & 63] : '=';
-  }
-  return out;
-}
+using testing::base64;
 
 /// A one-triangle glTF document whose parts a test can change.
 struct Doc {
@@ -68,20 +55,7 @@ struct Doc {
   }
 };
 
-struct LogCapture {
-  LogCapture() {
-    set_log_sink([this](LogLevel l, std::string_view m) {
-      if (l == LogLevel::Warn) warnings.emplace_back(m);
-    });
-  }
-  ~LogCapture() { set_log_sink({}); }
-  size_t count(std::string_view s) const {
-    size_t n = 0;
-    for (const auto& w : warnings) n += w.find(s) != std::string::npos;
-    return n;
-  }
-  std::vector<std::string> warnings;
-};
+using testing::LogCapture;
 
 /// Expects load_gltf(`file`) to throw an InputError naming the file and containing `what`.
 void expect_input_error(const fs::path& file, const std::string& what) {

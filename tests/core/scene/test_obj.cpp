@@ -15,20 +15,7 @@ namespace {
 
 using testing::ScratchDir;
 
-struct LogCapture {
-  LogCapture() {
-    set_log_sink([this](LogLevel l, std::string_view m) {
-      if (l == LogLevel::Warn) warnings.emplace_back(m);
-    });
-  }
-  ~LogCapture() { set_log_sink({}); }
-  size_t count(std::string_view s) const {
-    size_t n = 0;
-    for (const auto& w : warnings) n += w.find(s) != std::string::npos;
-    return n;
-  }
-  std::vector<std::string> warnings;
-};
+using testing::LogCapture;
 
 using testing::expect_near;
 

@@ -18,8 +18,8 @@ torch::Tensor image_to_tensor(const Image& image) {
 Image tensor_to_image(const torch::Tensor& tensor) {
   torch::Tensor t = tensor.detach().to(torch::kCPU, torch::kFloat32).contiguous();
   if (t.dim() == 2) t = t.unsqueeze(2);
-  NR_CHECK_MSG(t.dim() == 3 && t.size(2) >= 1 && t.size(2) <= 4, "tensor_to_image expects [H, W, C<=4], got {}",
-               format("{}", t.sizes()));
+  NR_CHECK_MSG(t.dim() == 3 && t.size(2) >= 1 && t.size(2) <= 4,
+               "tensor_to_image expects [H, W, C<=4], got {}", format("{}", t.sizes()));
   Image img(static_cast<int>(t.size(1)), static_cast<int>(t.size(0)), static_cast<int>(t.size(2)));
   std::memcpy(img.data(), t.data_ptr<float>(), img.values().size() * sizeof(float));
   return img;
@@ -42,11 +42,13 @@ std::pair<torch::Tensor, torch::Tensor> rays_to_tensors(const std::vector<Ray>& 
 
 void check_shape(const torch::Tensor& t, const std::vector<int64_t>& expected, const char* what) {
   bool ok = t.dim() == static_cast<int64_t>(expected.size());
-  for (size_t i = 0; ok && i < expected.size(); ++i) ok = expected[i] < 0 || t.size(static_cast<int64_t>(i)) == expected[i];
+  for (size_t i = 0; ok && i < expected.size(); ++i)
+    ok = expected[i] < 0 || t.size(static_cast<int64_t>(i)) == expected[i];
   if (!ok) {
     std::vector<std::string> e;
     for (int64_t v : expected) e.push_back(v < 0 ? "*" : std::to_string(v));
-    throw InternalError(format("tensor {} has shape {}, expected [{}]", what, format("{}", t.sizes()), join(e, ", ")));
+    throw InternalError(format("tensor {} has shape {}, expected [{}]", what,
+                               format("{}", t.sizes()), join(e, ", ")));
   }
 }
 

@@ -2,9 +2,9 @@
 // this is the one place where images and rays cross into tensors and back.
 #pragma once
 
-#include <torch/torch.h>
-
 #include <vector>
+
+#include <torch/torch.h>
 
 #include "core/image/image.h"
 #include "core/math/ray.h"
@@ -24,7 +24,6 @@ std::pair<torch::Tensor, torch::Tensor> rays_to_tensors(const std::vector<Ray>& 
 /// Checks a tensor's shape against `expected` (-1 matches any size), naming `what` in the
 /// error; module boundaries use it (NR_CHECK_SHAPE).
 void check_shape(const torch::Tensor& t, const std::vector<int64_t>& expected, const char* what);
-
 
 }  // namespace nrlab::neural
 

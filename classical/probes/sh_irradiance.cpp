@@ -23,14 +23,17 @@ ShRgb9 project_radiance(const std::function<Rgb(const Vec3f&)>& radiance, int n_
     double r = std::sqrt(std::max(0.0, 1.0 - z * z));
     for (int j = 0; j < n_phi; ++j) {
       double phi = (j + 0.5) * 2.0 * 3.14159265358979323846 / n_phi;
-      Vec3f d(static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)), static_cast<float>(z));
+      Vec3f d(static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)),
+              static_cast<float>(z));
       Rgb l = radiance(d);
       sh_eval(2, d, basis);
-      for (int k = 0; k < 9; ++k) acc[static_cast<size_t>(k)] += Vec3d(l) * static_cast<double>(basis[k]);
+      for (int k = 0; k < 9; ++k)
+        acc[static_cast<size_t>(k)] += Vec3d(l) * static_cast<double>(basis[k]);
     }
   }
   ShRgb9 out;
-  for (int k = 0; k < 9; ++k) out.c[static_cast<size_t>(k)] = Rgb(acc[static_cast<size_t>(k)] * cell);
+  for (int k = 0; k < 9; ++k)
+    out.c[static_cast<size_t>(k)] = Rgb(acc[static_cast<size_t>(k)] * cell);
   return out;
 }
 

@@ -3,7 +3,8 @@
 namespace nrlab::detail {
 
 void check_failed(const char* file, int line, const char* expression, const std::string& values) {
-  throw InternalError(format("{}:{}: internal check failed: {} {}", file, line, expression, values));
+  throw InternalError(
+      format("{}:{}: internal check failed: {} {}", file, line, expression, values));
 }
 
 }  // namespace nrlab::detail

@@ -26,21 +26,21 @@ std::string check_operand(const T& v) {
 
 }  // namespace nrlab::detail
 
-#define NR_CHECK(a, op, b)                                                                  \
-  do {                                                                                      \
-    const auto& nr_check_a_ = (a);                                                          \
-    const auto& nr_check_b_ = (b);                                                          \
-    if (!(nr_check_a_ op nr_check_b_)) [[unlikely]]                                         \
-      ::nrlab::detail::check_failed(                                                        \
-          __FILE__, __LINE__, #a " " #op " " #b,                                            \
-          "(" #a " = " + ::nrlab::detail::check_operand(nr_check_a_) + ", " #b " = " +      \
-              ::nrlab::detail::check_operand(nr_check_b_) + ")");                           \
+#define NR_CHECK(a, op, b)                                                                       \
+  do {                                                                                           \
+    const auto& nr_check_a_ = (a);                                                               \
+    const auto& nr_check_b_ = (b);                                                               \
+    if (!(nr_check_a_ op nr_check_b_)) [[unlikely]]                                              \
+      ::nrlab::detail::check_failed(__FILE__, __LINE__, #a " " #op " " #b,                       \
+                                    "(" #a " = " + ::nrlab::detail::check_operand(nr_check_a_) + \
+                                        ", " #b " = " +                                          \
+                                        ::nrlab::detail::check_operand(nr_check_b_) + ")");      \
   } while (false)
 
 /// A boolean invariant with an explanatory message (formatted lazily).
-#define NR_CHECK_MSG(cond, ...)                                                              \
-  do {                                                                                       \
-    if (!(cond)) [[unlikely]]                                                                \
+#define NR_CHECK_MSG(cond, ...)                                                               \
+  do {                                                                                        \
+    if (!(cond)) [[unlikely]]                                                                 \
       ::nrlab::detail::check_failed(__FILE__, __LINE__, #cond, ::nrlab::format(__VA_ARGS__)); \
   } while (false)
 

@@ -18,7 +18,8 @@ void apply_spec(std::ostream& os, std::string_view spec) {
   }
   // Width.
   int width = 0;
-  while (i < spec.size() && spec[i] >= '0' && spec[i] <= '9') width = width * 10 + (spec[i++] - '0');
+  while (i < spec.size() && spec[i] >= '0' && spec[i] <= '9')
+    width = width * 10 + (spec[i++] - '0');
   if (width > 0) os << std::setw(width);
   // Precision.
   if (i < spec.size() && spec[i] == '.') {
@@ -32,11 +33,20 @@ void apply_spec(std::ostream& os, std::string_view spec) {
   if (i < spec.size()) {
     switch (spec[i]) {
       case 'f':
-      case '%': os << std::fixed; break;
-      case 'e': os << std::scientific; break;
-      case 'g': os << std::defaultfloat; break;
-      case 'x': os << std::hex; break;
-      default: break;
+      case '%':
+        os << std::fixed;
+        break;
+      case 'e':
+        os << std::scientific;
+        break;
+      case 'g':
+        os << std::defaultfloat;
+        break;
+      case 'x':
+        os << std::hex;
+        break;
+      default:
+        break;
     }
   }
 }
@@ -59,7 +69,8 @@ std::string format_erased(std::string_view fmt, const ErasedArg* args, size_t n_
         break;
       }
       std::string_view inner = fmt.substr(i + 1, close - i - 1);
-      std::string_view spec = inner.empty() || inner[0] != ':' ? std::string_view() : inner.substr(1);
+      std::string_view spec =
+          inner.empty() || inner[0] != ':' ? std::string_view() : inner.substr(1);
       if (next_arg < n_args) {
         args[next_arg].writer(os, spec, args[next_arg].value);
         ++next_arg;

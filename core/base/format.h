@@ -18,7 +18,9 @@ concept HasToStringMember = requires(const T& t) {
 };
 
 template <class T>
-concept Streamable = requires(std::ostream& os, const T& t) { os << t; };
+concept Streamable = requires(std::ostream& os, const T& t) {
+  os << t;
+};
 
 /// Writes one argument according to a parsed spec (the part after ':' inside braces).
 void apply_spec(std::ostream& os, std::string_view spec);
@@ -33,9 +35,12 @@ void write_arg(std::ostream& os, std::string_view spec, const T& value) {
   } else if constexpr (HasToStringMember<T>) {
     tmp << value.to_string();
   } else if constexpr (std::is_arithmetic_v<T>) {
-    if (percent) tmp << static_cast<double>(value) * 100.0 << '%';
-    else if constexpr (sizeof(T) == 1) tmp << static_cast<int>(value);
-    else tmp << value;
+    if (percent)
+      tmp << static_cast<double>(value) * 100.0 << '%';
+    else if constexpr (sizeof(T) == 1)
+      tmp << static_cast<int>(value);
+    else
+      tmp << value;
   } else {
     static_assert(Streamable<T>, "nrlab::format: argument type cannot be printed");
     tmp << value;

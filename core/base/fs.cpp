@@ -1,12 +1,12 @@
 #include "core/base/fs.h"
 
-#include <unistd.h>
-
 #include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+
+#include <unistd.h>
 
 #include "core/base/error.h"
 #include "core/base/format.h"
@@ -50,7 +50,8 @@ void write_file_atomic(const fs::path& path, std::string_view content) {
     std::ofstream out(file.temp_path(), std::ios::binary);
     out.write(content.data(), static_cast<std::streamsize>(content.size()));
     out.flush();
-    if (!out) throw InputError(path.string(), std::string("cannot write file: ") + std::strerror(errno));
+    if (!out)
+      throw InputError(path.string(), std::string("cannot write file: ") + std::strerror(errno));
   }
   file.commit();
 }
@@ -58,7 +59,8 @@ void write_file_atomic(const fs::path& path, std::string_view content) {
 std::string read_file(const fs::path& path) {
   require_file(path);
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), std::string("cannot open file: ") + std::strerror(errno));
+  if (!in)
+    throw InputError(path.string(), std::string("cannot open file: ") + std::strerror(errno));
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw InputError(path.string(), "read error");

@@ -12,12 +12,18 @@ namespace nrlab {
 namespace {
 const char* type_name(Json::Type t) {
   switch (t) {
-    case Json::Type::Null: return "null";
-    case Json::Type::Bool: return "a boolean";
-    case Json::Type::Number: return "a number";
-    case Json::Type::String: return "a string";
-    case Json::Type::Array: return "an array";
-    case Json::Type::Object: return "an object";
+    case Json::Type::Null:
+      return "null";
+    case Json::Type::Bool:
+      return "a boolean";
+    case Json::Type::Number:
+      return "a number";
+    case Json::Type::String:
+      return "a string";
+    case Json::Type::Array:
+      return "an array";
+    case Json::Type::Object:
+      return "an object";
   }
   return "?";
 }
@@ -112,13 +118,27 @@ void json_escape(std::string& out, std::string_view s) {
   out += '"';
   for (char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      case '\b': out += "\\b"; break;
-      case '\f': out += "\\f"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\b':
+        out += "\\b";
+        break;
+      case '\f':
+        out += "\\f";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -160,10 +180,18 @@ void newline(std::string& out, int indent, int depth) {
 
 void Json::dump_to(std::string& out, int indent, int depth) const {
   switch (type()) {
-    case Type::Null: out += "null"; break;
-    case Type::Bool: out += std::get<bool>(m_value) ? "true" : "false"; break;
-    case Type::Number: write_number(out, std::get<double>(m_value)); break;
-    case Type::String: json_escape(out, std::get<std::string>(m_value)); break;
+    case Type::Null:
+      out += "null";
+      break;
+    case Type::Bool:
+      out += std::get<bool>(m_value) ? "true" : "false";
+      break;
+    case Type::Number:
+      write_number(out, std::get<double>(m_value));
+      break;
+    case Type::String:
+      json_escape(out, std::get<std::string>(m_value));
+      break;
     case Type::Array: {
       const Array& a = std::get<Array>(m_value);
       if (a.empty()) {
@@ -228,7 +256,9 @@ class JsonParser {
   [[noreturn]] void fail(const std::string& message) const {
     throw InputError(location(), "invalid JSON: " + message);
   }
-  SourceLocation location() const { return {m_source, m_line, static_cast<int>(m_pos - m_line_start) + 1}; }
+  SourceLocation location() const {
+    return {m_source, m_line, static_cast<int>(m_pos - m_line_start) + 1};
+  }
 
   void skip_ws() {
     while (m_pos < m_text.size()) {
@@ -256,15 +286,24 @@ class JsonParser {
     SourceLocation where = location();
     Json v;
     char c = peek();
-    if (c == '{') v = parse_object(depth);
-    else if (c == '[') v = parse_array(depth);
-    else if (c == '"') v = Json(parse_string());
-    else if (c == 't') v = parse_literal("true", Json(true));
-    else if (c == 'f') v = parse_literal("false", Json(false));
-    else if (c == 'n') v = parse_literal("null", Json());
-    else if (c == '-' || (c >= '0' && c <= '9')) v = parse_number();
-    else if (c == '\0') fail("unexpected end of input");
-    else fail(format("unexpected character '{}'", c));
+    if (c == '{')
+      v = parse_object(depth);
+    else if (c == '[')
+      v = parse_array(depth);
+    else if (c == '"')
+      v = Json(parse_string());
+    else if (c == 't')
+      v = parse_literal("true", Json(true));
+    else if (c == 'f')
+      v = parse_literal("false", Json(false));
+    else if (c == 'n')
+      v = parse_literal("null", Json());
+    else if (c == '-' || (c >= '0' && c <= '9'))
+      v = parse_number();
+    else if (c == '\0')
+      fail("unexpected end of input");
+    else
+      fail(format("unexpected character '{}'", c));
     v.m_location = where;
     return v;
   }
@@ -321,10 +360,14 @@ class JsonParser {
     for (int i = 0; i < 4; ++i) {
       char h = m_text[m_pos++];
       v <<= 4;
-      if (h >= '0' && h <= '9') v |= static_cast<uint32_t>(h - '0');
-      else if (h >= 'a' && h <= 'f') v |= static_cast<uint32_t>(h - 'a' + 10);
-      else if (h >= 'A' && h <= 'F') v |= static_cast<uint32_t>(h - 'A' + 10);
-      else fail("invalid \\u escape");
+      if (h >= '0' && h <= '9')
+        v |= static_cast<uint32_t>(h - '0');
+      else if (h >= 'a' && h <= 'f')
+        v |= static_cast<uint32_t>(h - 'a' + 10);
+      else if (h >= 'A' && h <= 'F')
+        v |= static_cast<uint32_t>(h - 'A' + 10);
+      else
+        fail("invalid \\u escape");
     }
     return v;
   }
@@ -344,14 +387,30 @@ class JsonParser {
       if (m_pos >= m_text.size()) fail("unterminated string");
       char e = m_text[m_pos++];
       switch (e) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
+        case '"':
+          out += '"';
+          break;
+        case '\\':
+          out += '\\';
+          break;
+        case '/':
+          out += '/';
+          break;
+        case 'b':
+          out += '\b';
+          break;
+        case 'f':
+          out += '\f';
+          break;
+        case 'n':
+          out += '\n';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case 't':
+          out += '\t';
+          break;
         case 'u': {
           uint32_t cp = parse_hex4();
           if (cp >= 0xD800 && cp < 0xDC00 && m_text.substr(m_pos, 2) == "\\u") {
@@ -362,7 +421,8 @@ class JsonParser {
           append_utf8(out, cp);
           break;
         }
-        default: fail(format("invalid escape '\\{}'", e));
+        default:
+          fail(format("invalid escape '\\{}'", e));
       }
     }
     return out;
@@ -436,6 +496,8 @@ Json Json::parse(std::string_view text, const std::string& source_name) {
   return JsonParser(text, source_name).parse_document();
 }
 
-Json Json::parse_file(const std::string& path) { return parse(read_file(path), path); }
+Json Json::parse_file(const std::string& path) {
+  return parse(read_file(path), path);
+}
 
 }  // namespace nrlab

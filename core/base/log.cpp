@@ -35,23 +35,33 @@ LogLevel parse_log_level(std::string_view name) {
   if (name == "warn") return LogLevel::Warn;
   if (name == "error") return LogLevel::Error;
   if (name == "off") return LogLevel::Off;
-  throw ConfigError({}, "log_level",
-                    format("unknown log level '{}' (expected debug, info, warn, error or off)", name));
+  throw ConfigError(
+      {}, "log_level",
+      format("unknown log level '{}' (expected debug, info, warn, error or off)", name));
 }
 
 std::string_view to_string(LogLevel level) {
   switch (level) {
-    case LogLevel::Debug: return "debug";
-    case LogLevel::Info: return "info";
-    case LogLevel::Warn: return "warn";
-    case LogLevel::Error: return "error";
-    case LogLevel::Off: return "off";
+    case LogLevel::Debug:
+      return "debug";
+    case LogLevel::Info:
+      return "info";
+    case LogLevel::Warn:
+      return "warn";
+    case LogLevel::Error:
+      return "error";
+    case LogLevel::Off:
+      return "off";
   }
   return "?";
 }
 
-void set_log_level(LogLevel level) { state().level = level; }
-LogLevel log_level() { return state().level; }
+void set_log_level(LogLevel level) {
+  state().level = level;
+}
+LogLevel log_level() {
+  return state().level;
+}
 
 void log_message(LogLevel level, std::string_view message) {
   LogState& s = state();

@@ -119,7 +119,9 @@ ThreadState& state() {
 
 }  // namespace
 
-int hardware_threads() { return std::max(1u, std::thread::hardware_concurrency()); }
+int hardware_threads() {
+  return std::max(1u, std::thread::hardware_concurrency());
+}
 
 int num_threads() {
   int n = state().n_threads.load();

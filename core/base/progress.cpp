@@ -1,9 +1,9 @@
 #include "core/base/progress.h"
 
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
+
+#include <unistd.h>
 
 #include "core/base/format.h"
 #include "core/base/log.h"
@@ -65,8 +65,10 @@ ProgressBar::ProgressBar(std::string label, int64_t total, std::string unit, Mod
       m_mode(mode),
       m_start(std::chrono::steady_clock::now()) {
   if (m_mode == Mode::Auto) {
-    if (log_level() > LogLevel::Info) m_mode = Mode::Silent;
-    else m_mode = isatty(fileno(stderr)) ? Mode::Terminal : Mode::Lines;
+    if (log_level() > LogLevel::Info)
+      m_mode = Mode::Silent;
+    else
+      m_mode = isatty(fileno(stderr)) ? Mode::Terminal : Mode::Lines;
   }
   if (m_mode == Mode::Terminal) {
     ProgressBar* expected = nullptr;
@@ -76,7 +78,9 @@ ProgressBar::ProgressBar(std::string label, int64_t total, std::string unit, Mod
   }
 }
 
-ProgressBar::~ProgressBar() { done(); }
+ProgressBar::~ProgressBar() {
+  done();
+}
 
 void ProgressBar::set_postfix(const std::string& text) {
   std::lock_guard lock(m_mutex);
@@ -86,7 +90,8 @@ void ProgressBar::set_postfix(const std::string& text) {
 std::string ProgressBar::status_line() const {
   int64_t n = completed();
   double frac = std::min(1.0, static_cast<double>(n) / static_cast<double>(m_total));
-  double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
+  double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
   double rate = elapsed > 0 ? static_cast<double>(n) / elapsed : 0.0;
   double eta = rate > 0 ? static_cast<double>(m_total - n) / rate : INFINITY;
   std::string postfix;
@@ -101,8 +106,10 @@ std::string ProgressBar::status_line() const {
   }
   line += format("{}/{} {}, {} {}/s", human_number(static_cast<double>(n)),
                  human_number(static_cast<double>(m_total)), m_unit, human_number(rate), m_unit);
-  if (n < m_total) line += ", ETA " + human_duration(eta);
-  else line += ", " + human_duration(elapsed);
+  if (n < m_total)
+    line += ", ETA " + human_duration(eta);
+  else
+    line += ", " + human_duration(elapsed);
   if (!postfix.empty()) line += ", " + postfix;
   return line;
 }

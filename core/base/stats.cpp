@@ -25,7 +25,8 @@ StatsRegistry& registry() {
 template <class T, class Map>
 T& find_or_create(Map& map, std::string_view name) {
   auto it = map.find(name);
-  if (it == map.end()) it = map.emplace(std::string(name), std::make_unique<T>(std::string(name))).first;
+  if (it == map.end())
+    it = map.emplace(std::string(name), std::make_unique<T>(std::string(name))).first;
   return *it->second;
 }
 
@@ -36,7 +37,9 @@ void Timer::add_seconds(double s) {
   m_count.fetch_add(1, std::memory_order_relaxed);
 }
 
-double Timer::seconds() const { return static_cast<double>(m_nanoseconds.load()) * 1e-9; }
+double Timer::seconds() const {
+  return static_cast<double>(m_nanoseconds.load()) * 1e-9;
+}
 
 void Timer::reset() {
   m_nanoseconds.store(0);

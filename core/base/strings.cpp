@@ -82,7 +82,8 @@ std::string to_lower(std::string_view s) {
 }
 
 bool ends_with_ci(std::string_view s, std::string_view suffix) {
-  return s.size() >= suffix.size() && to_lower(s.substr(s.size() - suffix.size())) == to_lower(suffix);
+  return s.size() >= suffix.size() &&
+         to_lower(s.substr(s.size() - suffix.size())) == to_lower(suffix);
 }
 
 }  // namespace nrlab

@@ -16,17 +16,16 @@ std::vector<std::pair<std::string, std::string>>& components() {
 }  // namespace
 
 const BuildInfo& build_info() {
-  static const BuildInfo info{
-      NRLAB_VERSION,
-      kNrlabGitRevision,
+  static const BuildInfo info {
+    NRLAB_VERSION, kNrlabGitRevision,
 #if defined(__clang__)
-      "Clang " __clang_version__,
+        "Clang " __clang_version__,
 #elif defined(__GNUC__)
-      "GCC " __VERSION__,
+        "GCC " __VERSION__,
 #else
-      "unknown compiler",
+        "unknown compiler",
 #endif
-      NRLAB_BUILD_TYPE,
+        NRLAB_BUILD_TYPE,
   };
   return info;
 }

@@ -10,9 +10,11 @@ namespace nrlab {
 
 Intrinsics Intrinsics::from_fov_y(float fov_y_deg, int width, int height) {
   if (!(fov_y_deg > 0.f && fov_y_deg < 180.f))
-    throw InputError(SourceLocation{}, format("field of view {} degrees is outside (0, 180)", fov_y_deg));
+    throw InputError(SourceLocation{},
+                     format("field of view {} degrees is outside (0, 180)", fov_y_deg));
   if (width <= 0 || height <= 0)
-    throw InputError(SourceLocation{}, format("film resolution {}x{} is not positive", width, height));
+    throw InputError(SourceLocation{},
+                     format("film resolution {}x{} is not positive", width, height));
   Intrinsics k;
   k.width = width;
   k.height = height;
@@ -23,8 +25,12 @@ Intrinsics Intrinsics::from_fov_y(float fov_y_deg, int width, int height) {
   return k;
 }
 
-float Intrinsics::fov_x_deg() const { return degrees(2.f * std::atan(0.5f * static_cast<float>(width) / fx)); }
-float Intrinsics::fov_y_deg() const { return degrees(2.f * std::atan(0.5f * static_cast<float>(height) / fy)); }
+float Intrinsics::fov_x_deg() const {
+  return degrees(2.f * std::atan(0.5f * static_cast<float>(width) / fx));
+}
+float Intrinsics::fov_y_deg() const {
+  return degrees(2.f * std::atan(0.5f * static_cast<float>(height) / fy));
+}
 
 std::string Intrinsics::to_string() const {
   return format("Intrinsics(fx {}, fy {}, cx {}, cy {}, {}x{})", fx, fy, cx, cy, width, height);
@@ -42,7 +48,9 @@ Transform world_from_gl_camera(const Transform& world_from_cv_camera) {
   return world_from_cv_camera * gl_from_cv();
 }
 
-Transform world_from_cv_camera(const Transform& world_from_gl_camera) { return world_from_gl_camera * gl_from_cv(); }
+Transform world_from_cv_camera(const Transform& world_from_gl_camera) {
+  return world_from_gl_camera * gl_from_cv();
+}
 
 Transform world_from_camera_from_colmap(const Vec4f& q_wxyz, const Vec3f& t) {
   // COLMAP: X_cam = R X_world + t, with R from the quaternion (w, x, y, z), in OpenCV axes.
@@ -55,7 +63,8 @@ void colmap_from_world_from_camera(const Transform& world_from_camera, Vec4f* q_
   Transform cv_from_world = world_from_cv_camera(world_from_camera).inverse();
   Matrix3 r = cv_from_world.matrix().linear();
   *t = cv_from_world.matrix().translation();
-  // Rotation matrix to quaternion (Shepperd's method: pick the largest diagonal term for stability).
+  // Rotation matrix to quaternion (Shepperd's method: pick the largest diagonal term for
+  // stability).
   float trace = r.m[0][0] + r.m[1][1] + r.m[2][2];
   float w, x, y, z;
   if (trace > 0) {
@@ -99,18 +108,21 @@ Camera::Camera(const Intrinsics& intrinsics, const Transform& world_from_camera)
     throw InputError(SourceLocation{}, format("invalid camera intrinsics {}", intrinsics));
 }
 
-Camera::Camera(const CameraDesc& desc, Vec2i resolution) : m_world_from_camera(desc.world_from_camera) {
+Camera::Camera(const CameraDesc& desc, Vec2i resolution)
+    : m_world_from_camera(desc.world_from_camera) {
   float film_aspect = static_cast<float>(resolution.x) / static_cast<float>(resolution.y);
   if (desc.aspect > 0 && std::fabs(desc.aspect - film_aspect) > 1e-3f * film_aspect)
-    log_warn("camera '{}' has aspect ratio {} but the film is {}x{}; keeping the vertical field of view",
-             desc.name, desc.aspect, resolution.x, resolution.y);
+    log_warn(
+        "camera '{}' has aspect ratio {} but the film is {}x{}; keeping the vertical field of view",
+        desc.name, desc.aspect, resolution.x, resolution.y);
   m_znear = desc.znear;
   if (desc.projection == CameraDesc::Projection::Perspective) {
     m_projection = Projection::Perspective;
     m_intrinsics = Intrinsics::from_fov_y(desc.fov_y_deg, resolution.x, resolution.y);
   } else {
     if (!(desc.ortho_height > 0))
-      throw InputError(SourceLocation{}, format("orthographic camera height {} is not positive", desc.ortho_height));
+      throw InputError(SourceLocation{},
+                       format("orthographic camera height {} is not positive", desc.ortho_height));
     m_projection = Projection::Orthographic;
     m_ortho_height = desc.ortho_height;
     m_intrinsics.width = resolution.x;
@@ -154,7 +166,8 @@ std::optional<Vec2f> Camera::project(const Vec3f& p_world) const {
 }
 
 std::string Camera::to_string() const {
-  return format("Camera({}, {}, position {})", m_projection == Projection::Perspective ? "perspective" : "orthographic",
+  return format("Camera({}, {}, position {})",
+                m_projection == Projection::Perspective ? "perspective" : "orthographic",
                 m_intrinsics, position());
 }
 

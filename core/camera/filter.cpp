@@ -61,8 +61,10 @@ float sample_gaussian(float u, float sigma, float r) {
 float pdf_1d(PixelFilter::Type type, float x, float r, float sigma) {
   if (std::fabs(x) > r) return 0.f;
   switch (type) {
-    case PixelFilter::Type::Box: return 1.f / (2.f * r);
-    case PixelFilter::Type::Tent: return (r - std::fabs(x)) / (r * r);
+    case PixelFilter::Type::Box:
+      return 1.f / (2.f * r);
+    case PixelFilter::Type::Tent:
+      return (r - std::fabs(x)) / (r * r);
     case PixelFilter::Type::Gaussian: {
       float norm = std::erf(r / (sigma * std::sqrt(2.f)));
       return std::exp(-x * x / (2 * sigma * sigma)) / (sigma * std::sqrt(2 * kPi) * norm);
@@ -75,14 +77,19 @@ float pdf_1d(PixelFilter::Type type, float x, float r, float sigma) {
 
 Vec2f PixelFilter::sample(const Vec2f& u) const {
   switch (type) {
-    case Type::Box: return {(2.f * u.x - 1.f) * radius, (2.f * u.y - 1.f) * radius};
-    case Type::Tent: return {sample_tent(u.x, radius), sample_tent(u.y, radius)};
-    case Type::Gaussian: return {sample_gaussian(u.x, sigma, radius), sample_gaussian(u.y, sigma, radius)};
+    case Type::Box:
+      return {(2.f * u.x - 1.f) * radius, (2.f * u.y - 1.f) * radius};
+    case Type::Tent:
+      return {sample_tent(u.x, radius), sample_tent(u.y, radius)};
+    case Type::Gaussian:
+      return {sample_gaussian(u.x, sigma, radius), sample_gaussian(u.y, sigma, radius)};
   }
   return {0, 0};
 }
 
-float PixelFilter::pdf(const Vec2f& o) const { return pdf_1d(type, o.x, radius, sigma) * pdf_1d(type, o.y, radius, sigma); }
+float PixelFilter::pdf(const Vec2f& o) const {
+  return pdf_1d(type, o.x, radius, sigma) * pdf_1d(type, o.y, radius, sigma);
+}
 
 PixelFilter PixelFilter::from_config(const Config& film) {
   PixelFilter f;
@@ -90,7 +97,8 @@ PixelFilter PixelFilter::from_config(const Config& film) {
   f.type = type == "box" ? Type::Box : (type == "tent" ? Type::Tent : Type::Gaussian);
   float default_radius = f.type == Type::Box ? 0.5f : (f.type == Type::Tent ? 1.f : 1.5f);
   f.radius = film.get<float>("filter_radius", default_radius);
-  if (!(f.radius > 0.f) || !std::isfinite(f.radius)) film.fail("filter_radius", "must be a positive number of pixels");
+  if (!(f.radius > 0.f) || !std::isfinite(f.radius))
+    film.fail("filter_radius", "must be a positive number of pixels");
   if (f.type == Type::Gaussian) {
     f.sigma = film.get<float>("filter_sigma", 0.5f);
     if (!(f.sigma > 0.f) || !std::isfinite(f.sigma)) film.fail("filter_sigma", "must be positive");

@@ -1,12 +1,12 @@
 #include "core/config/config.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <cmath>
 #include <functional>
 #include <mutex>
 #include <set>
+
+#include <yaml-cpp/yaml.h>
 
 #include "core/base/fs.h"
 #include "core/base/strings.h"
@@ -39,7 +39,8 @@ std::shared_ptr<ConfigNode> ConfigNode::clone() const {
   return n;
 }
 
-// --- Key log --------------------------------------------------------------------------------------
+// --- Key log
+// --------------------------------------------------------------------------------------
 
 namespace {
 std::mutex g_key_log_mutex;
@@ -58,7 +59,8 @@ std::map<std::string, ConfigKeyInfo> config_keys_read() {
   return key_log();
 }
 
-void Config::log_key(std::string_view key, std::string_view type, std::string_view default_text) const {
+void Config::log_key(std::string_view key, std::string_view type,
+                     std::string_view default_text) const {
   if (m_schema.empty()) return;
   std::lock_guard lock(g_key_log_mutex);
   auto& info = key_log()[m_schema + ":" + join_path(m_log_path, key)];
@@ -72,10 +74,14 @@ namespace detail {
 
 const char* kind_name(const ConfigNode& n) {
   switch (n.kind) {
-    case ConfigNode::Kind::Null: return "null";
-    case ConfigNode::Kind::Scalar: return n.quoted ? "a string" : "a scalar";
-    case ConfigNode::Kind::Sequence: return "a list";
-    case ConfigNode::Kind::Map: return "a map";
+    case ConfigNode::Kind::Null:
+      return "null";
+    case ConfigNode::Kind::Scalar:
+      return n.quoted ? "a string" : "a scalar";
+    case ConfigNode::Kind::Sequence:
+      return "a list";
+    case ConfigNode::Kind::Map:
+      return "a map";
   }
   return "?";
 }
@@ -139,14 +145,17 @@ bool parse_float_text(std::string_view s, double& out, bool& is_nan) {
 
 std::string node_text(const ConfigNode& node) {
   switch (node.kind) {
-    case ConfigNode::Kind::Null: return "~";
-    case ConfigNode::Kind::Scalar: return node.quoted ? "\"" + node.scalar + "\"" : node.scalar;
+    case ConfigNode::Kind::Null:
+      return "~";
+    case ConfigNode::Kind::Scalar:
+      return node.quoted ? "\"" + node.scalar + "\"" : node.scalar;
     case ConfigNode::Kind::Sequence: {
       std::vector<std::string> parts;
       for (const auto& i : node.items) parts.push_back(node_text(*i));
       return "[" + join(parts, ", ") + "]";
     }
-    case ConfigNode::Kind::Map: return node.entries.empty() ? "{}" : "{...}";
+    case ConfigNode::Kind::Map:
+      return node.entries.empty() ? "{}" : "{...}";
   }
   return "";
 }
@@ -187,12 +196,15 @@ std::shared_ptr<ConfigNode> from_yaml(const YAML::Node& y, const std::string& so
   n->where = mark_location(y.Mark(), source);
   switch (y.Type()) {
     case YAML::NodeType::Undefined:
-    case YAML::NodeType::Null: n->kind = ConfigNode::Kind::Null; break;
+    case YAML::NodeType::Null:
+      n->kind = ConfigNode::Kind::Null;
+      break;
     case YAML::NodeType::Scalar: {
       n->kind = ConfigNode::Kind::Scalar;
       n->scalar = y.Scalar();
       const std::string& tag = y.Tag();
-      if (tag == "!" || tag == "tag:yaml.org,2002:str") n->quoted = true;
+      if (tag == "!" || tag == "tag:yaml.org,2002:str")
+        n->quoted = true;
       else if (tag != "?" && !tag.empty())
         throw ConfigError(n->where, "", format("unsupported YAML tag '{}'", tag));
       break;
@@ -210,8 +222,9 @@ std::shared_ptr<ConfigNode> from_yaml(const YAML::Node& y, const std::string& so
         std::string key = kv.first.Scalar();
         // yaml-cpp silently keeps duplicate keys; a duplicate is almost always a mistake.
         if (const auto* prev = n->find(key))
-          throw ConfigError(key_where, key,
-                            format("duplicate key (first defined at line {})", prev->key_where.line));
+          throw ConfigError(
+              key_where, key,
+              format("duplicate key (first defined at line {})", prev->key_where.line));
         n->entries.push_back({key, key_where, from_yaml(kv.second, source)});
       }
       break;
@@ -253,7 +266,8 @@ void merge_into(ConfigNode& base, const ConfigNode& over) {
   }
 }
 
-std::shared_ptr<ConfigNode> resolve_parents(std::shared_ptr<ConfigNode> root, const std::string& source,
+std::shared_ptr<ConfigNode> resolve_parents(std::shared_ptr<ConfigNode> root,
+                                            const std::string& source,
                                             std::vector<std::string>& chain) {
   ConfigNode::Entry* parent = root->find("parent");
   if (!parent) return root;
@@ -265,10 +279,12 @@ std::shared_ptr<ConfigNode> resolve_parents(std::shared_ptr<ConfigNode> root, co
 
   std::error_code ec;
   if (!fs::is_regular_file(parent_path, ec))
-    throw ConfigError(where, "parent", format("parent config '{}' not found", parent_path.string()));
+    throw ConfigError(where, "parent",
+                      format("parent config '{}' not found", parent_path.string()));
   std::string canonical = fs::weakly_canonical(parent_path, ec).string();
   if (std::find(chain.begin(), chain.end(), canonical) != chain.end())
-    throw ConfigError(where, "parent", format("'parent' chain loops back to {}", parent_path.string()));
+    throw ConfigError(where, "parent",
+                      format("'parent' chain loops back to {}", parent_path.string()));
   chain.push_back(canonical);
 
   std::string parent_source = parent_path.string();
@@ -281,14 +297,18 @@ std::shared_ptr<ConfigNode> resolve_parents(std::shared_ptr<ConfigNode> root, co
 
 }  // namespace
 
-// --- Construction ---------------------------------------------------------------------------------
+// --- Construction
+// ---------------------------------------------------------------------------------
 
 Config::Config() : Config(std::make_shared<ConfigNode>(), "", "") {
   m_node->kind = ConfigNode::Kind::Map;
 }
 
 Config::Config(std::shared_ptr<ConfigNode> node, std::string path, std::string schema)
-    : m_node(std::move(node)), m_path(path), m_log_path(std::move(path)), m_schema(std::move(schema)) {}
+    : m_node(std::move(node)),
+      m_path(path),
+      m_log_path(std::move(path)),
+      m_schema(std::move(schema)) {}
 
 Config Config::load(const fs::path& file, std::string schema) {
   std::error_code ec;
@@ -314,7 +334,8 @@ Config Config::as_root(std::string schema) const {
   return c;
 }
 
-// --- Overrides ------------------------------------------------------------------------------------
+// --- Overrides
+// ------------------------------------------------------------------------------------
 
 void Config::apply_overrides(const std::vector<std::string>& assignments) {
   for (const auto& a : assignments) apply_override(a);
@@ -363,8 +384,10 @@ void Config::apply_override(std::string_view assignment) {
         throw ConfigError(where, key,
                           format("'{}' is a list of {} items; '{}' is not a valid index", walked,
                                  cur->items.size(), seg));
-      if (last) cur->items[index] = value;
-      else cur = cur->items[index].get();
+      if (last)
+        cur->items[index] = value;
+      else
+        cur = cur->items[index].get();
     } else if (cur->kind == ConfigNode::Kind::Map) {
       ConfigNode::Entry* e = cur->find(seg);
       if (last) {
@@ -385,13 +408,15 @@ void Config::apply_override(std::string_view assignment) {
         cur = e->value.get();
       }
     } else {
-      throw ConfigError(where, key, format("'{}' is {}, not a map", walked, detail::kind_name(*cur)));
+      throw ConfigError(where, key,
+                        format("'{}' is {}, not a map", walked, detail::kind_name(*cur)));
     }
     walked = join_path(walked, seg);
   }
 }
 
-// --- Access -----------------------------------------------------------------------------------------
+// --- Access
+// -----------------------------------------------------------------------------------------
 
 const ConfigNode::Entry* Config::lookup(std::string_view key) const {
   if (m_node->kind == ConfigNode::Kind::Null) m_node->kind = ConfigNode::Kind::Map;
@@ -415,7 +440,9 @@ Config Config::view(const ConfigNode::Entry& e) const {
   return c;
 }
 
-std::string Config::path_of(std::string_view key) const { return join_path(m_path, key); }
+std::string Config::path_of(std::string_view key) const {
+  return join_path(m_path, key);
+}
 
 SourceLocation Config::where(std::string_view key) const {
   if (m_node->kind == ConfigNode::Kind::Map)
@@ -427,7 +454,9 @@ void Config::fail(std::string_view key, const std::string& message) const {
   throw ConfigError(where(key), path_of(key), message);
 }
 
-void Config::fail(const std::string& message) const { throw ConfigError(m_node->where, m_path, message); }
+void Config::fail(const std::string& message) const {
+  throw ConfigError(m_node->where, m_path, message);
+}
 
 bool Config::has(std::string_view key) const {
   log_key(key, "", "");
@@ -527,7 +556,8 @@ void collect_unused(const ConfigNode& node, const std::string& path, std::vector
       if (!e.value->used) {
         std::vector<std::string> read;
         for (const auto& q : node.queried) read.push_back(q);
-        std::string detail = "unknown key, or not used by this component" + did_you_mean(e.key, read);
+        std::string detail =
+            "unknown key, or not used by this component" + did_you_mean(e.key, read);
         if (!read.empty()) detail += "; keys read here: " + join(read, ", ");
         out.push_back(ConfigError(e.key_where, p, detail).what());
         if (first_where && first_where->empty()) {
@@ -561,11 +591,13 @@ void Config::check_unused() const {
   collect_unused(*m_node, m_path, all, &where, &key, &detail);
   if (all.empty()) return;
   std::string msg = detail[0];
-  if (all.size() > 1) msg += format(" (and {} more unused key{})", all.size() - 1, all.size() > 2 ? "s" : "");
+  if (all.size() > 1)
+    msg += format(" (and {} more unused key{})", all.size() - 1, all.size() > 2 ? "s" : "");
   throw ConfigError(where[0], key[0], msg);
 }
 
-// --- Output -----------------------------------------------------------------------------------------
+// --- Output
+// -----------------------------------------------------------------------------------------
 
 namespace {
 bool is_flat_sequence(const ConfigNode& n) {
@@ -577,10 +609,14 @@ bool is_flat_sequence(const ConfigNode& n) {
 
 void emit(YAML::Emitter& out, const ConfigNode& n) {
   switch (n.kind) {
-    case ConfigNode::Kind::Null: out << YAML::Null; break;
+    case ConfigNode::Kind::Null:
+      out << YAML::Null;
+      break;
     case ConfigNode::Kind::Scalar:
-      if (n.quoted) out << YAML::DoubleQuoted << n.scalar;
-      else out << n.scalar;
+      if (n.quoted)
+        out << YAML::DoubleQuoted << n.scalar;
+      else
+        out << n.scalar;
       break;
     case ConfigNode::Kind::Sequence:
       out << (is_flat_sequence(n) ? YAML::Flow : YAML::Block) << YAML::BeginSeq;
@@ -596,7 +632,8 @@ void emit(YAML::Emitter& out, const ConfigNode& n) {
       for (const auto& e : n.entries) {
         out << YAML::Key << e.key << YAML::Value;
         emit(out, *e.value);
-        if (e.value->is_default && e.value->kind != ConfigNode::Kind::Map) out << YAML::Comment("default");
+        if (e.value->is_default && e.value->kind != ConfigNode::Kind::Map)
+          out << YAML::Comment("default");
       }
       out << YAML::EndMap;
       break;

@@ -199,7 +199,9 @@ template <>
 struct ConfigValue<bool> {
   static constexpr const char* kTypeName = "bool";
   static bool from(const Config& c);
-  static std::shared_ptr<ConfigNode> to(bool v) { return detail::make_scalar_node(v ? "true" : "false"); }
+  static std::shared_ptr<ConfigNode> to(bool v) {
+    return detail::make_scalar_node(v ? "true" : "false");
+  }
 };
 
 template <>
@@ -241,7 +243,9 @@ struct ConfigValue<T, std::enable_if_t<std::is_floating_point_v<T>>> {
     }
     return static_cast<T>(v);
   }
-  static std::shared_ptr<ConfigNode> to(T v) { return detail::make_scalar_node(detail::float_text(v)); }
+  static std::shared_ptr<ConfigNode> to(T v) {
+    return detail::make_scalar_node(detail::float_text(v));
+  }
 };
 
 template <class T>
@@ -274,7 +278,8 @@ struct ConfigValue<std::array<T, N>> {
   static std::array<T, N> from(const Config& c) {
     std::array<T, N> out{};
     auto items = c.is_sequence() ? c.items() : std::vector<Config>{};
-    if (!c.is_sequence() || items.size() != N) detail::config_type_error(c, format("a list of {} numbers", N));
+    if (!c.is_sequence() || items.size() != N)
+      detail::config_type_error(c, format("a list of {} numbers", N));
     for (size_t i = 0; i < N; ++i) out[i] = ConfigValue<T>::from(items[i]);
     return out;
   }
@@ -294,7 +299,8 @@ struct ConfigValue<V> {
     auto items = c.is_sequence() ? c.items() : std::vector<Config>{};
     if (!c.is_sequence() || static_cast<int>(items.size()) != V::kSize)
       detail::config_type_error(c, format("a list of {} numbers", V::kSize));
-    for (int i = 0; i < V::kSize; ++i) out[i] = ConfigValue<Elem>::from(items[static_cast<size_t>(i)]);
+    for (int i = 0; i < V::kSize; ++i)
+      out[i] = ConfigValue<Elem>::from(items[static_cast<size_t>(i)]);
     return out;
   }
   static std::shared_ptr<ConfigNode> to(const V& v) {

@@ -7,7 +7,8 @@ namespace nrlab {
 float srgb8_to_linear(uint8_t v) {
   static const std::array<float, 256> table = [] {
     std::array<float, 256> t{};
-    for (int i = 0; i < 256; ++i) t[static_cast<size_t>(i)] = srgb_to_linear(static_cast<float>(i) / 255.f);
+    for (int i = 0; i < 256; ++i)
+      t[static_cast<size_t>(i)] = srgb_to_linear(static_cast<float>(i) / 255.f);
     return t;
   }();
   return table[v];

@@ -19,8 +19,12 @@ inline float linear_to_srgb(float v) {
   if (v >= 1.f) return 1.f;
   return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.f / 2.4f) - 0.055f;
 }
-inline Rgb srgb_to_linear(const Rgb& c) { return {srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z)}; }
-inline Rgb linear_to_srgb(const Rgb& c) { return {linear_to_srgb(c.x), linear_to_srgb(c.y), linear_to_srgb(c.z)}; }
+inline Rgb srgb_to_linear(const Rgb& c) {
+  return {srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z)};
+}
+inline Rgb linear_to_srgb(const Rgb& c) {
+  return {linear_to_srgb(c.x), linear_to_srgb(c.y), linear_to_srgb(c.z)};
+}
 
 /// Decodes an 8-bit sRGB value to linear through a 256-entry table.
 float srgb8_to_linear(uint8_t v);

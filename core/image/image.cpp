@@ -44,15 +44,20 @@ Image Image::with_channels(int channels) const {
     for (int x = 0; x < m_width; ++x) {
       for (int c = 0; c < channels; ++c) {
         float v;
-        if (c < m_channels) v = at(x, y, c);
-        else if (c == 3) v = 1.f;                 // new alpha channel is opaque
-        else v = m_channels == 1 ? at(x, y, 0) : 0.f;  // grey broadcast
+        if (c < m_channels)
+          v = at(x, y, c);
+        else if (c == 3)
+          v = 1.f;  // new alpha channel is opaque
+        else
+          v = m_channels == 1 ? at(x, y, 0) : 0.f;  // grey broadcast
         out.at(x, y, c) = v;
       }
     }
   return out;
 }
 
-std::string Image::to_string() const { return format("Image({}x{}, {} channels)", m_width, m_height, m_channels); }
+std::string Image::to_string() const {
+  return format("Image({}x{}, {} channels)", m_width, m_height, m_channels);
+}
 
 }  // namespace nrlab

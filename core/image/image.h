@@ -19,7 +19,9 @@ class Image {
   int width() const { return m_width; }
   int height() const { return m_height; }
   int channels() const { return m_channels; }
-  size_t pixel_count() const { return static_cast<size_t>(m_width) * static_cast<size_t>(m_height); }
+  size_t pixel_count() const {
+    return static_cast<size_t>(m_width) * static_cast<size_t>(m_height);
+  }
   bool empty() const { return m_data.empty(); }
 
   float* data() { return m_data.data(); }

@@ -26,7 +26,8 @@ struct Bounds3f {
   Vec3f diagonal() const { return empty() ? Vec3f(0.f) : max - min; }
   Vec3f center() const { return (min + max) * 0.5f; }
   bool contains(const Vec3f& p) const {
-    return p.x >= min.x && p.x <= max.x && p.y >= min.y && p.y <= max.y && p.z >= min.z && p.z <= max.z;
+    return p.x >= min.x && p.x <= max.x && p.y >= min.y && p.y <= max.y && p.z >= min.z &&
+           p.z <= max.z;
   }
   /// Radius of the sphere around center() that encloses the box.
   float bounding_radius() const { return empty() ? 0.f : 0.5f * length(diagonal()); }
@@ -36,7 +37,8 @@ struct Bounds3f {
   }
   /// Slab test; on a hit sets [t0, t1] to the overlap of the ray's span with the box.
   /// Conservative (pbrt-v4's 1 + 2 gamma(3) widening), so rays grazing a face still hit.
-  bool intersect(const Vec3f& o, const Vec3f& d, float tmin, float tmax, float* t0, float* t1) const {
+  bool intersect(const Vec3f& o, const Vec3f& d, float tmin, float tmax, float* t0,
+                 float* t1) const {
     for (int i = 0; i < 3; ++i) {
       float inv = 1.f / d[i];
       float tn = (min[i] - o[i]) * inv, tf = (max[i] - o[i]) * inv;

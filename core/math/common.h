@@ -31,13 +31,25 @@ template <class T, class F>
 constexpr T lerp(F t, const T& a, const T& b) {
   return (1 - t) * a + t * b;
 }
-inline constexpr float radians(float deg) { return deg * (kPi / 180.f); }
-inline constexpr float degrees(float rad) { return rad * (180.f / kPi); }
+inline constexpr float radians(float deg) {
+  return deg * (kPi / 180.f);
+}
+inline constexpr float degrees(float rad) {
+  return rad * (180.f / kPi);
+}
 /// sqrt that treats tiny negative round-off as zero.
-inline float safe_sqrt(float x) { return std::sqrt(std::max(0.f, x)); }
-inline double safe_sqrt(double x) { return std::sqrt(std::max(0.0, x)); }
-inline float safe_acos(float x) { return std::acos(clamp(x, -1.f, 1.f)); }
-inline float safe_asin(float x) { return std::asin(clamp(x, -1.f, 1.f)); }
+inline float safe_sqrt(float x) {
+  return std::sqrt(std::max(0.f, x));
+}
+inline double safe_sqrt(double x) {
+  return std::sqrt(std::max(0.0, x));
+}
+inline float safe_acos(float x) {
+  return std::acos(clamp(x, -1.f, 1.f));
+}
+inline float safe_asin(float x) {
+  return std::asin(clamp(x, -1.f, 1.f));
+}
 
 inline uint32_t float_to_bits(float f) {
   uint32_t u;

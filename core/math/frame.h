@@ -17,7 +17,8 @@ struct Frame {
     float sign = std::copysign(1.f, n.z);
     float a = -1.f / (sign + n.z);
     float b = n.x * n.y * a;
-    return Frame(Vec3f(1.f + sign * n.x * n.x * a, sign * b, -sign * n.x), Vec3f(b, sign + n.y * n.y * a, -n.y), n);
+    return Frame(Vec3f(1.f + sign * n.x * n.x * a, sign * b, -sign * n.x),
+                 Vec3f(b, sign + n.y * n.y * a, -n.y), n);
   }
 
   Vec3f to_local(const Vec3f& v) const { return {dot(v, s), dot(v, t), dot(v, n)}; }
@@ -25,12 +26,24 @@ struct Frame {
 };
 
 // Spherical-coordinate helpers for directions in a local frame (z up).
-inline float cos_theta(const Vec3f& w) { return w.z; }
-inline float cos2_theta(const Vec3f& w) { return w.z * w.z; }
-inline float abs_cos_theta(const Vec3f& w) { return std::abs(w.z); }
-inline float sin2_theta(const Vec3f& w) { return std::max(0.f, 1.f - cos2_theta(w)); }
-inline float sin_theta(const Vec3f& w) { return std::sqrt(sin2_theta(w)); }
-inline float tan_theta(const Vec3f& w) { return sin_theta(w) / cos_theta(w); }
+inline float cos_theta(const Vec3f& w) {
+  return w.z;
+}
+inline float cos2_theta(const Vec3f& w) {
+  return w.z * w.z;
+}
+inline float abs_cos_theta(const Vec3f& w) {
+  return std::abs(w.z);
+}
+inline float sin2_theta(const Vec3f& w) {
+  return std::max(0.f, 1.f - cos2_theta(w));
+}
+inline float sin_theta(const Vec3f& w) {
+  return std::sqrt(sin2_theta(w));
+}
+inline float tan_theta(const Vec3f& w) {
+  return sin_theta(w) / cos_theta(w);
+}
 inline float cos_phi(const Vec3f& w) {
   float st = sin_theta(w);
   return st == 0 ? 1.f : clamp(w.x / st, -1.f, 1.f);
@@ -41,9 +54,12 @@ inline float sin_phi(const Vec3f& w) {
 }
 /// Direction with polar angle theta (from +z) and azimuth phi.
 inline Vec3f spherical_direction(float sin_t, float cos_t, float phi) {
-  return {clamp(sin_t, -1.f, 1.f) * std::cos(phi), clamp(sin_t, -1.f, 1.f) * std::sin(phi), clamp(cos_t, -1.f, 1.f)};
+  return {clamp(sin_t, -1.f, 1.f) * std::cos(phi), clamp(sin_t, -1.f, 1.f) * std::sin(phi),
+          clamp(cos_t, -1.f, 1.f)};
 }
-inline float spherical_theta(const Vec3f& v) { return safe_acos(v.z); }
+inline float spherical_theta(const Vec3f& v) {
+  return safe_acos(v.z);
+}
 /// Azimuth in [0, 2 pi).
 inline float spherical_phi(const Vec3f& v) {
   float p = std::atan2(v.y, v.x);

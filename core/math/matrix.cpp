@@ -22,7 +22,8 @@ Matrix3 Matrix3::from_columns(const Vec3f& c0, const Vec3f& c1, const Vec3f& c2)
 }
 
 Vec3f Matrix3::operator*(const Vec3f& v) const {
-  return {m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z, m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
+  return {m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z,
+          m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
           m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z};
 }
 
@@ -72,7 +73,8 @@ std::optional<Matrix3> Matrix3::inverse() const {
 std::string Matrix3::to_string() const {
   std::ostringstream os;
   os << '[';
-  for (int i = 0; i < 3; ++i) os << (i ? ", " : "") << '[' << m[i][0] << ", " << m[i][1] << ", " << m[i][2] << ']';
+  for (int i = 0; i < 3; ++i)
+    os << (i ? ", " : "") << '[' << m[i][0] << ", " << m[i][1] << ", " << m[i][2] << ']';
   os << ']';
   return os.str();
 }
@@ -90,7 +92,9 @@ Matrix4 Matrix4::from_rows(const std::array<float, 16>& v) {
   return r;
 }
 
-Matrix4 Matrix4::from_columns(const std::array<float, 16>& v) { return from_rows(v).transpose(); }
+Matrix4 Matrix4::from_columns(const std::array<float, 16>& v) {
+  return from_rows(v).transpose();
+}
 
 Matrix4 Matrix4::from_linear(const Matrix3& l, const Vec3f& t) {
   Matrix4 r = identity();
@@ -163,7 +167,9 @@ Matrix3 Matrix4::linear() const {
   return r;
 }
 
-bool Matrix4::is_identity() const { return *this == identity(); }
+bool Matrix4::is_identity() const {
+  return *this == identity();
+}
 
 bool Matrix4::is_finite() const {
   for (const auto& row : m)
@@ -176,7 +182,8 @@ std::string Matrix4::to_string() const {
   std::ostringstream os;
   os << '[';
   for (int i = 0; i < 4; ++i)
-    os << (i ? ", " : "") << '[' << m[i][0] << ", " << m[i][1] << ", " << m[i][2] << ", " << m[i][3] << ']';
+    os << (i ? ", " : "") << '[' << m[i][0] << ", " << m[i][1] << ", " << m[i][2] << ", " << m[i][3]
+       << ']';
   os << ']';
   return os.str();
 }

@@ -12,7 +12,9 @@ namespace nrlab {
 
 inline constexpr int kMaxShDegree = 4;
 /// Number of coefficients of degree <= `degree` ((degree + 1)^2).
-constexpr int sh_count(int degree) { return (degree + 1) * (degree + 1); }
+constexpr int sh_count(int degree) {
+  return (degree + 1) * (degree + 1);
+}
 
 /// Evaluates the basis for unit direction `d` at every index < sh_count(degree) (degree <= 4)
 /// into `out`.

@@ -7,7 +7,8 @@ namespace nrlab {
 
 Transform::Transform(const Matrix4& m) : m_m(m) {
   auto inv = m.inverse();
-  if (!inv) throw InputError(SourceLocation{}, format("transform matrix is singular or not finite: {}", m));
+  if (!inv)
+    throw InputError(SourceLocation{}, format("transform matrix is singular or not finite: {}", m));
   m_inv = *inv;
 }
 
@@ -54,7 +55,8 @@ Transform Transform::rotate(float deg, const Vec3f& axis_in) {
 Transform Transform::from_quaternion(const Vec4f& q_in) {
   float n = std::sqrt(q_in.x * q_in.x + q_in.y * q_in.y + q_in.z * q_in.z + q_in.w * q_in.w);
   if (!(n > 0) || !std::isfinite(n))
-    throw InputError(SourceLocation{}, format("rotation quaternion {} is zero or not finite", q_in));
+    throw InputError(SourceLocation{},
+                     format("rotation quaternion {} is zero or not finite", q_in));
   float x = q_in.x / n, y = q_in.y / n, z = q_in.z / n, w = q_in.w / n;
   Matrix4 m = Matrix4::identity();
   m.m[0][0] = 1 - 2 * (y * y + z * z);
@@ -72,12 +74,14 @@ Transform Transform::from_quaternion(const Vec4f& q_in) {
 Transform Transform::look_at(const Vec3f& eye, const Vec3f& target, const Vec3f& up) {
   Vec3f forward = target - eye;
   if (length_squared(forward) == 0 || !is_finite(forward))
-    throw InputError(SourceLocation{}, format("look_at: eye {} and target {} coincide", eye, target));
+    throw InputError(SourceLocation{},
+                     format("look_at: eye {} and target {} coincide", eye, target));
   forward = normalize(forward);
   Vec3f right = cross(forward, up);
   if (length(right) < 1e-6f * length(up))
-    throw InputError(SourceLocation{},
-                     format("look_at: up vector {} is parallel to the view direction {}", up, forward));
+    throw InputError(
+        SourceLocation{},
+        format("look_at: up vector {} is parallel to the view direction {}", up, forward));
   right = normalize(right);
   Vec3f true_up = cross(right, forward);
   // Columns: camera x = right, y = up, z = -forward (OpenGL looks down -z), translation = eye.
@@ -92,7 +96,8 @@ Transform Transform::look_at(const Vec3f& eye, const Vec3f& target, const Vec3f&
   Matrix4 inv = Matrix4::identity();
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) inv.m[i][j] = m.m[j][i];
-  for (int i = 0; i < 3; ++i) inv.m[i][3] = -(inv.m[i][0] * eye.x + inv.m[i][1] * eye.y + inv.m[i][2] * eye.z);
+  for (int i = 0; i < 3; ++i)
+    inv.m[i][3] = -(inv.m[i][0] * eye.x + inv.m[i][1] * eye.y + inv.m[i][2] * eye.z);
   return Transform(m, inv);
 }
 
@@ -107,16 +112,20 @@ Vec3f Transform::point(const Vec3f& p) const {
 
 Vec3f Transform::vector(const Vec3f& v) const {
   const auto& m = m_m.m;
-  return {m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z, m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
+  return {m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z,
+          m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
           m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z};
 }
 
 Vec3f Transform::normal(const Vec3f& n) const {
   const auto& mi = m_inv.m;
-  return {mi[0][0] * n.x + mi[1][0] * n.y + mi[2][0] * n.z, mi[0][1] * n.x + mi[1][1] * n.y + mi[2][1] * n.z,
+  return {mi[0][0] * n.x + mi[1][0] * n.y + mi[2][0] * n.z,
+          mi[0][1] * n.x + mi[1][1] * n.y + mi[2][1] * n.z,
           mi[0][2] * n.x + mi[1][2] * n.y + mi[2][2] * n.z};
 }
 
-bool Transform::swaps_handedness() const { return m_m.linear().determinant() < 0; }
+bool Transform::swaps_handedness() const {
+  return m_m.linear().determinant() < 0;
+}
 
 }  // namespace nrlab

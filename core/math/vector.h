@@ -24,7 +24,8 @@ struct Vector2 {
   constexpr Vector2(T x_, T y_) : x(x_), y(y_) {}
   constexpr explicit Vector2(T v) : x(v), y(v) {}
   template <class U>
-  constexpr explicit Vector2(const Vector2<U>& v) : x(static_cast<T>(v.x)), y(static_cast<T>(v.y)) {}
+  constexpr explicit Vector2(const Vector2<U>& v)
+      : x(static_cast<T>(v.x)), y(static_cast<T>(v.y)) {}
 
   constexpr T& operator[](int i) { return i == 0 ? x : y; }
   constexpr T operator[](int i) const { return i == 0 ? x : y; }
@@ -88,8 +89,12 @@ struct Vector4 {
 
   constexpr T& operator[](int i) { return i == 0 ? x : (i == 1 ? y : (i == 2 ? z : w)); }
   constexpr T operator[](int i) const { return i == 0 ? x : (i == 1 ? y : (i == 2 ? z : w)); }
-  constexpr Vector4 operator+(const Vector4& o) const { return {x + o.x, y + o.y, z + o.z, w + o.w}; }
-  constexpr Vector4 operator-(const Vector4& o) const { return {x - o.x, y - o.y, z - o.z, w - o.w}; }
+  constexpr Vector4 operator+(const Vector4& o) const {
+    return {x + o.x, y + o.y, z + o.z, w + o.w};
+  }
+  constexpr Vector4 operator-(const Vector4& o) const {
+    return {x - o.x, y - o.y, z - o.z, w - o.w};
+  }
   constexpr Vector4 operator*(T s) const { return {x * s, y * s, z * s, w * s}; }
   constexpr bool operator==(const Vector4& o) const {
     return x == o.x && y == o.y && z == o.z && w == o.w;
@@ -203,7 +208,9 @@ constexpr Vector3<T> face_forward(const Vector3<T>& v, const Vector3<T>& ref) {
   return dot(v, ref) < 0 ? -v : v;
 }
 /// Luminance of linear Rec.709 / sRGB primaries.
-constexpr float luminance(const Rgb& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
+constexpr float luminance(const Rgb& c) {
+  return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z;
+}
 
 template <class T>
 std::ostream& operator<<(std::ostream& os, const Vector2<T>& v) {

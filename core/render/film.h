@@ -16,9 +16,9 @@
 namespace nrlab {
 
 struct FilmStats {
-  int64_t samples = 0;        ///< samples added (accepted + dropped)
-  int64_t dropped_nan = 0;    ///< a NaN component
-  int64_t dropped_inf = 0;    ///< an infinite component
+  int64_t samples = 0;           ///< samples added (accepted + dropped)
+  int64_t dropped_nan = 0;       ///< a NaN component
+  int64_t dropped_inf = 0;       ///< an infinite component
   int64_t dropped_negative = 0;  ///< a negative component (radiance films only)
 };
 

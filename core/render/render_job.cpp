@@ -39,10 +39,12 @@ void check_camera_outside(const Scene& scene, const EmbreeScene& accel, const Ve
     double w = accel.winding_number(i, eye);
     // ~1 means enclosed by an outward-oriented closed mesh (a room seen from inside has -1).
     if (w > 0.5)
-      throw InputError(scene.source, format("the camera at {} is inside the closed object '{}' (winding number {:.3f});"
-                                            " move the camera, flip the object's normals, or give its material"
-                                            " double_sided: true if it is a room",
-                                            eye, scene.instances[i].name, w));
+      throw InputError(
+          scene.source,
+          format("the camera at {} is inside the closed object '{}' (winding number {:.3f});"
+                 " move the camera, flip the object's normals, or give its material"
+                 " double_sided: true if it is a room",
+                 eye, scene.instances[i].name, w));
   }
 }
 
@@ -53,7 +55,8 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
   reset_stats();
 
   // --- Read and validate the whole config before any heavy work -------------------------------
-  if (!cfg.has("scene")) cfg.fail("scene", "a render config needs a scene (builtin:NAME, a file, or a map)");
+  if (!cfg.has("scene"))
+    cfg.fail("scene", "a render config needs a scene (builtin:NAME, a file, or a map)");
   int threads = cfg.get<int>("threads", 0);
   if (threads < 0) cfg.fail("threads", "must be >= 0 (0 = all cores)");
   set_num_threads(threads);
@@ -66,7 +69,8 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
 
   std::unique_ptr<Sampler> sampler = create_sampler(cfg.child("sampler"));
   std::unique_ptr<Integrator> integrator = create_integrator(cfg.child("integrator"));
-  RenderOptions render_options = RenderOptions::from_config(cfg.child("render"), sampler->samples_per_pixel());
+  RenderOptions render_options =
+      RenderOptions::from_config(cfg.child("render"), sampler->samples_per_pixel());
   AccelOptions accel_options = AccelOptions::from_config(cfg.child("accel"));
 
   Config out_cfg = cfg.child("output");
@@ -114,8 +118,9 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
   // --- Render ----------------------------------------------------------------------------------
   RunDir run = RunDir::create("render", name, out);
   run.write_config(cfg);
-  log_info("rendering {} ({} triangles) at {}x{}, {} spp, {}, {} threads", scene.name, scene.stats().triangles,
-           resolution.x, resolution.y, render_options.spp, integrator->to_string(), num_threads());
+  log_info("rendering {} ({} triangles) at {}x{}, {} spp, {}, {} threads", scene.name,
+           scene.stats().triangles, resolution.x, resolution.y, render_options.spp,
+           integrator->to_string(), num_threads());
   try {
     RenderContext ctx{scene, *accel, camera};
     Stopwatch render_watch;
@@ -161,7 +166,8 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
     r.set("render_seconds", result.seconds);
     int64_t rays = result.counters.camera_rays + result.counters.secondary_rays;
     r.set("rays", rays);
-    r.set("mrays_per_second", result.seconds > 0 ? static_cast<double>(rays) / result.seconds * 1e-6 : 0.0);
+    r.set("mrays_per_second",
+          result.seconds > 0 ? static_cast<double>(rays) / result.seconds * 1e-6 : 0.0);
     Json film = Json::object();
     film.set("samples", result.film.stats().samples);
     film.set("dropped_nan", result.film.stats().dropped_nan);

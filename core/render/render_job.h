@@ -21,6 +21,7 @@ struct RenderJobResult {
 /// `out` is the output folder (empty: runs/render/<name>-<timestamp>); `name` defaults to
 /// output.name. Throws ConfigError / InputError for bad input. If rendering itself fails after
 /// the folder exists, summary.json records status "failed" and the error, then it rethrows.
-RenderJobResult run_render_job(const Config& config, const std::filesystem::path& out, const std::string& name);
+RenderJobResult run_render_job(const Config& config, const std::filesystem::path& out,
+                               const std::string& name);
 
 }  // namespace nrlab

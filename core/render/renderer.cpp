@@ -20,7 +20,8 @@ RenderOptions RenderOptions::from_config(const Config& cfg, int spp) {
   RenderOptions o;
   o.spp = spp;
   o.max_seconds = cfg.get<double>("max_seconds", 0.0);
-  if (!(o.max_seconds >= 0) || !std::isfinite(o.max_seconds)) cfg.fail("max_seconds", "must be >= 0 (0 = no limit)");
+  if (!(o.max_seconds >= 0) || !std::isfinite(o.max_seconds))
+    cfg.fail("max_seconds", "must be >= 0 (0 = no limit)");
   o.tile_size = cfg.get<int>("tile_size", 16);
   if (o.tile_size < 1 || o.tile_size > 1024) cfg.fail("tile_size", "must be in [1, 1024]");
   return o;
@@ -55,14 +56,16 @@ RenderResult render(const RenderContext& ctx, const Integrator& integrator, cons
       IntegratorCounters& c = counters[static_cast<size_t>(thread)];
       FilmStats& fs = film_stats[static_cast<size_t>(thread)];
       for (int64_t tile = begin; tile < end; ++tile) {
-        const int x0 = static_cast<int>(tile % tiles_x) * ts, y0 = static_cast<int>(tile / tiles_x) * ts;
+        const int x0 = static_cast<int>(tile % tiles_x) * ts,
+                  y0 = static_cast<int>(tile / tiles_x) * ts;
         const int x1 = std::min(res.x, x0 + ts), y1 = std::min(res.y, y0 + ts);
         for (int y = y0; y < y1; ++y)
           for (int x = x0; x < x1; ++x)
             for (int i = first; i < first + count; ++i) {
               s.start_pixel_sample({x, y}, i);
               Vec2f offset = filter.sample(s.get_pixel_2d());
-              Vec2f p_film(static_cast<float>(x) + 0.5f + offset.x, static_cast<float>(y) + 0.5f + offset.y);
+              Vec2f p_film(static_cast<float>(x) + 0.5f + offset.x,
+                           static_cast<float>(y) + 0.5f + offset.y);
               LiSample li = integrator.li(ctx.camera.generate_ray(p_film), s, ctx, c);
               result.film.add_sample(x, y, li.value, li.alpha, fs);
             }
@@ -95,8 +98,8 @@ RenderResult render(const RenderContext& ctx, const Integrator& integrator, cons
   counter("film.dropped_inf").add(s.dropped_inf);
   counter("film.dropped_negative").add(s.dropped_negative);
   if (s.dropped_nan + s.dropped_inf + s.dropped_negative > 0)
-    log_warn("film dropped {} NaN, {} infinite and {} negative samples of {}", s.dropped_nan, s.dropped_inf,
-             s.dropped_negative, s.samples);
+    log_warn("film dropped {} NaN, {} infinite and {} negative samples of {}", s.dropped_nan,
+             s.dropped_inf, s.dropped_negative, s.samples);
   return result;
 }
 

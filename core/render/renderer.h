@@ -12,10 +12,10 @@
 namespace nrlab {
 
 struct RenderOptions {
-  int spp = 16;                    ///< target samples per pixel
-  double max_seconds = 0;          ///< time budget; 0 = none (render all spp)
-  int tile_size = 16;              ///< pixels per tile side
-  bool progress = true;            ///< show a progress bar
+  int spp = 16;            ///< target samples per pixel
+  double max_seconds = 0;  ///< time budget; 0 = none (render all spp)
+  int tile_size = 16;      ///< pixels per tile side
+  bool progress = true;    ///< show a progress bar
 
   /// Reads `max_seconds` and `tile_size` from the render section (spp comes from the sampler).
   static RenderOptions from_config(const Config& cfg, int spp);
@@ -23,8 +23,8 @@ struct RenderOptions {
 
 struct RenderResult {
   Film film;
-  int spp_done = 0;          ///< complete passes (every pixel has this many samples)
-  double seconds = 0;        ///< wall time of the loop
+  int spp_done = 0;    ///< complete passes (every pixel has this many samples)
+  double seconds = 0;  ///< wall time of the loop
   IntegratorCounters counters;
 };
 

@@ -1,9 +1,9 @@
 #include "core/run/run_dir.h"
 
-#include <unistd.h>
-
 #include <chrono>
 #include <ctime>
+
+#include <unistd.h>
 
 #include "core/base/format.h"
 #include "core/base/fs.h"
@@ -41,7 +41,8 @@ RunDir RunDir::create(const std::string& command, const std::string& name, const
   } else {
     fs::path base = fs::path("runs") / command / (name + "-" + timestamp());
     run.m_path = base;
-    for (int i = 2; fs::exists(run.m_path); ++i) run.m_path = base.string() + "-" + std::to_string(i);
+    for (int i = 2; fs::exists(run.m_path); ++i)
+      run.m_path = base.string() + "-" + std::to_string(i);
   }
   std::error_code ec;
   fs::create_directories(run.m_path, ec);
@@ -50,11 +51,14 @@ RunDir RunDir::create(const std::string& command, const std::string& name, const
 }
 
 void RunDir::write_config(const Config& config) const {
-  write_file_atomic(m_path / "config.yaml",
-                    "# Resolved configuration of this run: every key, including defaults.\n" + config.to_yaml());
+  write_file_atomic(
+      m_path / "config.yaml",
+      "# Resolved configuration of this run: every key, including defaults.\n" + config.to_yaml());
 }
 
-void RunDir::add_output(const std::string& kind, const std::string& file) { m_outputs.emplace_back(kind, file); }
+void RunDir::add_output(const std::string& kind, const std::string& file) {
+  m_outputs.emplace_back(kind, file);
+}
 
 Json provenance() {
   const BuildInfo& b = build_info();
@@ -73,7 +77,8 @@ Json provenance() {
   return p;
 }
 
-Json make_summary(const std::string& command, const std::string& status, double wall_seconds, const std::string& error) {
+Json make_summary(const std::string& command, const std::string& status, double wall_seconds,
+                  const std::string& error) {
   Json s = Json::object();
   s.set("command", command);
   s.set("status", status);

@@ -17,7 +17,8 @@ class RunDir {
  public:
   /// Creates `out` if given, else runs/<command>/<name>-<YYYYmmdd-HHMMSS> (with a numeric
   /// suffix if that exists). An existing non-empty `out` is accepted (outputs are replaced).
-  static RunDir create(const std::string& command, const std::string& name, const std::filesystem::path& out);
+  static RunDir create(const std::string& command, const std::string& name,
+                       const std::filesystem::path& out);
 
   const std::filesystem::path& path() const { return m_path; }
   std::filesystem::path operator/(const std::string& file) const { return m_path / file; }

@@ -1,6 +1,6 @@
 // Scene loading entry points. A scene is named by a "spec":
-//   builtin:NAME          a built-in scene (configs/scenes/builtin/NAME.yaml, embedded at build time)
-//   path/to/scene.yaml    a scene file (schema documented in configs/README.md)
+//   builtin:NAME          a built-in scene (configs/scenes/builtin/NAME.yaml, embedded at build
+//   time) path/to/scene.yaml    a scene file (schema documented in configs/README.md)
 //   path/to/model.gltf    glTF 2.0 (.gltf or .glb) or Wavefront OBJ (.obj)
 #pragma once
 

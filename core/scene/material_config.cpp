@@ -19,7 +19,8 @@ Rgb get_color(const Config& cfg, std::string_view key, const Rgb& default_value)
   return c;
 }
 
-float get_in_range(const Config& cfg, std::string_view key, float default_value, float lo, float hi) {
+float get_in_range(const Config& cfg, std::string_view key, float default_value, float lo,
+                   float hi) {
   float v = cfg.get<float>(key, default_value);
   if (!(v >= lo && v <= hi)) cfg.fail(key, format("value {} is outside [{}, {}]", v, lo, hi));
   return v;
@@ -27,7 +28,8 @@ float get_in_range(const Config& cfg, std::string_view key, float default_value,
 
 namespace {
 
-TextureRef get_texture_ref(const Config& cfg, std::string_view key, const SceneNames& names, int channel) {
+TextureRef get_texture_ref(const Config& cfg, std::string_view key, const SceneNames& names,
+                           int channel) {
   TextureRef ref;
   auto name = cfg.get_optional<std::string>(key);
   if (!name) return ref;
@@ -36,7 +38,8 @@ TextureRef get_texture_ref(const Config& cfg, std::string_view key, const SceneN
     std::vector<std::string> known;
     for (const auto& [n, i] : names.textures) known.push_back(n);
     cfg.fail(key, format("unknown texture '{}'{}{}", *name, did_you_mean(*name, known),
-                         known.empty() ? "; the scene defines no textures" : "; known: " + join(known, ", ")));
+                         known.empty() ? "; the scene defines no textures"
+                                       : "; known: " + join(known, ", ")));
   }
   ref.texture = it->second;
   ref.channel = channel;
@@ -57,8 +60,9 @@ constexpr ConductorPreset kConductorPresets[] = {
 };
 
 MaterialType parse_material_type(const Config& cfg) {
-  std::string t = cfg.get_choice("type", "diffuse",
-                                 {"diffuse", "phong", "blinn_phong", "conductor", "dielectric", "mirror", "pbr"});
+  std::string t = cfg.get_choice(
+      "type", "diffuse",
+      {"diffuse", "phong", "blinn_phong", "conductor", "dielectric", "mirror", "pbr"});
   if (t == "diffuse") return MaterialType::Diffuse;
   if (t == "phong") return MaterialType::Phong;
   if (t == "blinn_phong") return MaterialType::BlinnPhong;
@@ -125,7 +129,9 @@ Material parse_material(const Config& cfg, const SceneNames& names) {
       m.base_color = get_color(cfg, "base_color", Rgb(1.f));
       m.thin_walled = cfg.get<bool>("thin_walled", false);
       break;
-    case MaterialType::Mirror: m.base_color = get_color(cfg, "base_color", Rgb(1.f)); break;
+    case MaterialType::Mirror:
+      m.base_color = get_color(cfg, "base_color", Rgb(1.f));
+      break;
     case MaterialType::Pbr:
       m.base_color = get_color(cfg, "base_color", Rgb(0.8f));
       m.base_color_texture = get_texture_ref(cfg, "base_color_texture", names, -1);
@@ -148,7 +154,8 @@ void parse_materials(const Config& root, Scene& scene, SceneNames& names) {
     if (!mc.is_map()) mc.fail("a material must be a map of keys");
     Material m = parse_material(mc, names);
     if (m.name.empty()) mc.fail("name", "every material in the list needs a name");
-    if (names.materials.count(m.name)) mc.fail("name", format("material '{}' is defined twice", m.name));
+    if (names.materials.count(m.name))
+      mc.fail("name", format("material '{}' is defined twice", m.name));
     names.materials[m.name] = static_cast<int>(scene.materials.size());
     scene.materials.push_back(std::move(m));
   }
@@ -159,9 +166,10 @@ void parse_textures(const Config& root, Scene& scene, SceneNames& names) {
     if (!tc.is_map()) tc.fail("a texture must be a map of keys");
     Texture t;
     t.name = tc.require<std::string>("name");
-    if (names.textures.count(t.name)) tc.fail("name", format("texture '{}' is defined twice", t.name));
-    std::string type =
-        tc.get_choice("type", "checker", {"image", "checker", "stripes", "grid", "noise", "gradient"});
+    if (names.textures.count(t.name))
+      tc.fail("name", format("texture '{}' is defined twice", t.name));
+    std::string type = tc.get_choice("type", "checker",
+                                     {"image", "checker", "stripes", "grid", "noise", "gradient"});
     if (type == "image") {
       // Colour textures are sRGB-encoded in PNG/JPEG files; data textures (roughness, normal
       // maps) hold their values directly. EXR and HDR are always linear.
@@ -170,20 +178,23 @@ void parse_textures(const Config& root, Scene& scene, SceneNames& names) {
       ReadOptions ro;
       ro.ldr_encoding = space == "srgb" ? LdrEncoding::Srgb : LdrEncoding::Raw;
       Image img = read_image(file, ro);
-      if (!img.all_finite()) throw InputError(file.string(), "texture contains NaN or infinite values");
+      if (!img.all_finite())
+        throw InputError(file.string(), "texture contains NaN or infinite values");
       t.image = std::make_shared<Image>(std::move(img));
       t.source = file.string();
     } else {
       ProceduralTexture p;
       p.kind = ProceduralTexture::parse_kind(type);
       p.resolution = tc.get<Vec2i>("resolution", p.resolution);
-      if (p.resolution.x <= 0 || p.resolution.y <= 0 || p.resolution.x > 16384 || p.resolution.y > 16384)
+      if (p.resolution.x <= 0 || p.resolution.y <= 0 || p.resolution.x > 16384 ||
+          p.resolution.y > 16384)
         tc.fail("resolution", "must be two integers in [1, 16384]");
       p.color_a = get_color(tc, "color_a", p.color_a);
       p.color_b = get_color(tc, "color_b", p.color_b);
       if (p.kind != ProceduralTexture::Kind::Gradient)
         p.frequency = get_in_range(tc, "frequency", p.frequency, 1e-3f, 1e5f);
-      if (p.kind == ProceduralTexture::Kind::Grid) p.line_width = get_in_range(tc, "line_width", p.line_width, 0.f, 1.f);
+      if (p.kind == ProceduralTexture::Kind::Grid)
+        p.line_width = get_in_range(tc, "line_width", p.line_width, 0.f, 1.f);
       if (p.kind == ProceduralTexture::Kind::Stripes) p.angle_deg = tc.get<float>("angle", 0.f);
       if (p.kind == ProceduralTexture::Kind::Noise) {
         p.octaves = tc.get<int>("octaves", p.octaves);
@@ -194,9 +205,12 @@ void parse_textures(const Config& root, Scene& scene, SceneNames& names) {
       t.source = "procedural:" + type;
     }
     std::string wrap = tc.get_choice("wrap", "repeat", {"repeat", "clamp", "mirror"});
-    t.wrap_u = t.wrap_v = wrap == "repeat" ? TextureWrap::Repeat : (wrap == "clamp" ? TextureWrap::Clamp : TextureWrap::Mirror);
-    t.filter = tc.get_choice("filter", "bilinear", {"bilinear", "nearest"}) == "nearest" ? TextureFilter::Nearest
-                                                                                         : TextureFilter::Bilinear;
+    t.wrap_u = t.wrap_v = wrap == "repeat"
+                              ? TextureWrap::Repeat
+                              : (wrap == "clamp" ? TextureWrap::Clamp : TextureWrap::Mirror);
+    t.filter = tc.get_choice("filter", "bilinear", {"bilinear", "nearest"}) == "nearest"
+                   ? TextureFilter::Nearest
+                   : TextureFilter::Bilinear;
     names.textures[t.name] = static_cast<int>(scene.textures.size());
     scene.textures.push_back(std::move(t));
   }

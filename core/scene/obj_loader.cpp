@@ -189,7 +189,8 @@ Mesh ObjParser::finish(MeshBuilder& b) {
 void ObjParser::run(const Transform& world_from_file) {
   const std::string text = read_file(m_file);
   std::set<std::string> warned;
-  obj::for_each_statement(text, [&](std::string_view line, const std::vector<std::string_view>& t, int line_no) {
+  obj::for_each_statement(text, [&](std::string_view line, const std::vector<std::string_view>& t,
+                                    int line_no) {
     const SourceLocation at{m_file.string(), line_no};
     auto rest = [&] {
       return t.size() < 2

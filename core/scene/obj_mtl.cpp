@@ -137,49 +137,50 @@ void read_mtl(const fs::path& file, const SourceLocation& where,
   auto flush = [&] {
     if (current) out[current->name] = finish(*current);
   };
-  for_each_statement(text, [&](std::string_view line, const std::vector<std::string_view>& t, int line_no) {
-    const SourceLocation at{file.string(), line_no};
-    const std::string key = to_lower(t[0]);
+  for_each_statement(
+      text, [&](std::string_view line, const std::vector<std::string_view>& t, int line_no) {
+        const SourceLocation at{file.string(), line_no};
+        const std::string key = to_lower(t[0]);
 
-    if (key == "newmtl") {
-      flush();
-      if (t.size() < 2) throw InputError(at, "newmtl needs a name");
-      current = RawMtl{};
-      current->name =
-          std::string(trim(line.substr(static_cast<size_t>(t[1].data() - line.data()))));
-      current->where = at;
-      return;
-    }
-    if (!current) throw InputError(at, format("'{}' before the first newmtl", t[0]));
-    RawMtl& r = *current;
-    if (key == "kd")
-      r.kd = parse_rgb(t, at);
-    else if (key == "ks")
-      r.ks = parse_rgb(t, at);
-    else if (key == "ke")
-      r.ke = parse_rgb(t, at);
-    else if (key == "ns")
-      r.ns = parse_scalar(t, at);
-    else if (key == "ni")
-      r.ni = parse_scalar(t, at);
-    else if (key == "d")
-      r.d = parse_scalar(t, at);
-    else if (key == "tr")
-      r.d = 1.f - parse_scalar(t, at);
-    else if (key == "illum") {
-      if (t.size() != 2) throw InputError(at, "illum needs one integer");
-      r.illum = parse_int(t[1], at);
-    } else if (key == "map_kd") {
-      r.map_kd = resolve_relative(map_file(line, t, at), file);
-      r.map_kd_where = at;
-    } else if (key == "ka" || key == "tf") {
-      // Ambient colour and transmission filter have no counterpart in nrlab's materials.
-    } else if (warned.insert(key).second) {
-      log_warn("{}: MTL statement '{}' is not supported and is ignored", at.to_string(), t[0]);
-    }
-    if ((key == "d" || key == "tr") && !(r.d >= 0.f && r.d <= 1.f))
-      throw InputError(at, format("dissolve {} is not in [0, 1]", r.d));
-  });
+        if (key == "newmtl") {
+          flush();
+          if (t.size() < 2) throw InputError(at, "newmtl needs a name");
+          current = RawMtl{};
+          current->name =
+              std::string(trim(line.substr(static_cast<size_t>(t[1].data() - line.data()))));
+          current->where = at;
+          return;
+        }
+        if (!current) throw InputError(at, format("'{}' before the first newmtl", t[0]));
+        RawMtl& r = *current;
+        if (key == "kd")
+          r.kd = parse_rgb(t, at);
+        else if (key == "ks")
+          r.ks = parse_rgb(t, at);
+        else if (key == "ke")
+          r.ke = parse_rgb(t, at);
+        else if (key == "ns")
+          r.ns = parse_scalar(t, at);
+        else if (key == "ni")
+          r.ni = parse_scalar(t, at);
+        else if (key == "d")
+          r.d = parse_scalar(t, at);
+        else if (key == "tr")
+          r.d = 1.f - parse_scalar(t, at);
+        else if (key == "illum") {
+          if (t.size() != 2) throw InputError(at, "illum needs one integer");
+          r.illum = parse_int(t[1], at);
+        } else if (key == "map_kd") {
+          r.map_kd = resolve_relative(map_file(line, t, at), file);
+          r.map_kd_where = at;
+        } else if (key == "ka" || key == "tf") {
+          // Ambient colour and transmission filter have no counterpart in nrlab's materials.
+        } else if (warned.insert(key).second) {
+          log_warn("{}: MTL statement '{}' is not supported and is ignored", at.to_string(), t[0]);
+        }
+        if ((key == "d" || key == "tr") && !(r.d >= 0.f && r.d <= 1.f))
+          throw InputError(at, format("dissolve {} is not in [0, 1]", r.d));
+      });
   flush();
 }
 

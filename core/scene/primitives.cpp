@@ -25,7 +25,8 @@ Vec3f unit_or(const Vec3f& v, const char* what) {
 
 Mesh make_uv_sphere(const Vec3f& center, float radius, int segments, int rings) {
   require(radius > 0 && std::isfinite(radius), format("sphere radius {} must be positive", radius));
-  require(segments >= 3 && rings >= 2, format("sphere needs segments >= 3 and rings >= 2 (got {}, {})", segments, rings));
+  require(segments >= 3 && rings >= 2,
+          format("sphere needs segments >= 3 and rings >= 2 (got {}, {})", segments, rings));
   Mesh m;
   m.name = "sphere";
   // Unit directions per (ring, segment); the last column copies the first so that the seam is
@@ -35,7 +36,8 @@ Mesh make_uv_sphere(const Vec3f& center, float radius, int segments, int rings) 
     if (r == rings) return Vec3f(0, -1, 0);
     double theta = 3.14159265358979323846 * r / rings;
     double phi = 2 * 3.14159265358979323846 * (s % segments) / segments;
-    return Vec3f(static_cast<float>(std::sin(theta) * std::cos(phi)), static_cast<float>(std::cos(theta)),
+    return Vec3f(static_cast<float>(std::sin(theta) * std::cos(phi)),
+                 static_cast<float>(std::cos(theta)),
                  static_cast<float>(-std::sin(theta) * std::sin(phi)));
   };
   for (int r = 0; r <= rings; ++r) {
@@ -43,7 +45,8 @@ Mesh make_uv_sphere(const Vec3f& center, float radius, int segments, int rings) 
       Vec3f d = dir(r, s);
       m.positions.push_back(center + d * radius);
       m.normals.push_back(d);
-      m.uvs.push_back({static_cast<float>(s) / static_cast<float>(segments), static_cast<float>(r) / static_cast<float>(rings)});
+      m.uvs.push_back({static_cast<float>(s) / static_cast<float>(segments),
+                       static_cast<float>(r) / static_cast<float>(rings)});
     }
   }
   auto idx = [&](int r, int s) { return static_cast<uint32_t>(r * (segments + 1) + s); };
@@ -60,14 +63,17 @@ Mesh make_uv_sphere(const Vec3f& center, float radius, int segments, int rings) 
 
 Mesh make_icosphere(const Vec3f& center, float radius, int subdivisions) {
   require(radius > 0 && std::isfinite(radius), format("sphere radius {} must be positive", radius));
-  require(subdivisions >= 0 && subdivisions <= 9, format("icosphere subdivisions {} must be in [0, 9]", subdivisions));
+  require(subdivisions >= 0 && subdivisions <= 9,
+          format("icosphere subdivisions {} must be in [0, 9]", subdivisions));
   const float t = (1.f + std::sqrt(5.f)) / 2.f;
-  std::vector<Vec3f> dirs = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                             {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Vec3f> dirs = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
+                             {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
+                             {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
   for (auto& d : dirs) d = normalize(d);
-  std::vector<Vec3u> faces = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                              {11, 10, 2}, {10, 7, 6}, {7, 1, 8},   {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                              {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  std::vector<Vec3u> faces = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                              {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                              {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                              {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (int level = 0; level < subdivisions; ++level) {
     // Shared midpoints keyed by the sorted edge, so neighbouring faces reuse the same vertex.
     std::map<std::pair<uint32_t, uint32_t>, uint32_t> midpoint;
@@ -103,7 +109,8 @@ Mesh make_icosphere(const Vec3f& center, float radius, int subdivisions) {
 }
 
 Mesh make_box(const Vec3f& center, const Vec3f& size) {
-  require(size.x > 0 && size.y > 0 && size.z > 0 && is_finite(size), format("box size {} must be positive", size));
+  require(size.x > 0 && size.y > 0 && size.z > 0 && is_finite(size),
+          format("box size {} must be positive", size));
   Mesh m;
   m.name = "box";
   Vec3f h = size * 0.5f;
@@ -126,8 +133,10 @@ Mesh make_box(const Vec3f& center, const Vec3f& size) {
   return m;
 }
 
-Mesh make_quad(const Vec3f& center, const Vec3f& normal_in, const Vec2f& size, const Vec3f& tangent) {
-  require(size.x > 0 && size.y > 0 && is_finite(size), format("quad size {} must be positive", size));
+Mesh make_quad(const Vec3f& center, const Vec3f& normal_in, const Vec2f& size,
+               const Vec3f& tangent) {
+  require(size.x > 0 && size.y > 0 && is_finite(size),
+          format("quad size {} must be positive", size));
   Vec3f n = unit_or(normal_in, "quad normal");
   Vec3f u = tangent - n * dot(tangent, n);
   u = length(u) > 1e-6f ? normalize(u) : Frame::from_z(n).s;
@@ -162,11 +171,13 @@ Mesh make_disk(const Vec3f& center, const Vec3f& normal_in, float radius, int se
     m.uvs.push_back({0.5f + 0.5f * c, 0.5f - 0.5f * sn});
   }
   for (int s = 0; s < segments; ++s)
-    m.triangles.push_back({0, static_cast<uint32_t>(1 + s), static_cast<uint32_t>(1 + (s + 1) % segments)});
+    m.triangles.push_back(
+        {0, static_cast<uint32_t>(1 + s), static_cast<uint32_t>(1 + (s + 1) % segments)});
   return m;
 }
 
-Mesh make_cylinder(const Vec3f& center, const Vec3f& axis_in, float radius, float height, int segments, bool caps) {
+Mesh make_cylinder(const Vec3f& center, const Vec3f& axis_in, float radius, float height,
+                   int segments, bool caps) {
   require(radius > 0 && height > 0 && std::isfinite(radius) && std::isfinite(height),
           format("cylinder radius {} and height {} must be positive", radius, height));
   require(segments >= 3, format("cylinder segments {} must be at least 3", segments));
@@ -178,7 +189,8 @@ Mesh make_cylinder(const Vec3f& center, const Vec3f& axis_in, float radius, floa
   std::vector<Vec3f> ring(static_cast<size_t>(segments));
   for (int s = 0; s < segments; ++s) {
     double phi = 2 * 3.14159265358979323846 * s / segments;
-    ring[static_cast<size_t>(s)] = f.s * static_cast<float>(std::cos(phi)) + f.t * static_cast<float>(std::sin(phi));
+    ring[static_cast<size_t>(s)] =
+        f.s * static_cast<float>(std::cos(phi)) + f.t * static_cast<float>(std::sin(phi));
   }
   // Side: a column of vertices per segment plus a duplicate seam column for UVs.
   for (int s = 0; s <= segments; ++s) {
@@ -211,9 +223,12 @@ Mesh make_cylinder(const Vec3f& center, const Vec3f& axis_in, float radius, floa
         m.uvs.push_back({0.5f + 0.5f * dot(d, f.s), 0.5f + 0.5f * dot(d, f.t)});
       }
       for (int s = 0; s < segments; ++s) {
-        uint32_t i0 = c + 1 + static_cast<uint32_t>(s), i1 = c + 1 + static_cast<uint32_t>((s + 1) % segments);
-        if (side == 0) m.triangles.push_back({c, i1, i0});
-        else m.triangles.push_back({c, i0, i1});
+        uint32_t i0 = c + 1 + static_cast<uint32_t>(s),
+                 i1 = c + 1 + static_cast<uint32_t>((s + 1) % segments);
+        if (side == 0)
+          m.triangles.push_back({c, i1, i0});
+        else
+          m.triangles.push_back({c, i0, i1});
       }
     }
   }
@@ -221,7 +236,8 @@ Mesh make_cylinder(const Vec3f& center, const Vec3f& axis_in, float radius, floa
 }
 
 Mesh make_polygon(const std::vector<Vec3f>& corners) {
-  require(corners.size() >= 3, format("a polygon needs at least 3 corners, got {}", corners.size()));
+  require(corners.size() >= 3,
+          format("a polygon needs at least 3 corners, got {}", corners.size()));
   for (const auto& c : corners) require(is_finite(c), format("polygon corner {} is not finite", c));
   // Newell's method: robust normal of a (nearly) planar polygon.
   Vec3f n(0.f);
@@ -245,7 +261,8 @@ Mesh make_polygon(const std::vector<Vec3f>& corners) {
     m.positions.push_back(c);
     m.normals.push_back(n);
     Vec2f p(dot(c, f.s), dot(c, f.t));
-    m.uvs.push_back({(p.x - lo.x) / std::max(1e-30f, hi.x - lo.x), 1 - (p.y - lo.y) / std::max(1e-30f, hi.y - lo.y)});
+    m.uvs.push_back({(p.x - lo.x) / std::max(1e-30f, hi.x - lo.x),
+                     1 - (p.y - lo.y) / std::max(1e-30f, hi.y - lo.y)});
   }
   for (uint32_t i = 1; i + 1 < corners.size(); ++i) m.triangles.push_back({0, i, i + 1});
   return m;

@@ -19,12 +19,13 @@ Mesh make_icosphere(const Vec3f& center, float radius, int subdivisions = 3);
 Mesh make_box(const Vec3f& center, const Vec3f& size);
 /// Rectangle of `size` centred at `center` facing `normal`; its u axis is `tangent` projected
 /// onto the plane (or any perpendicular direction when tangent is parallel to normal).
-Mesh make_quad(const Vec3f& center, const Vec3f& normal, const Vec2f& size, const Vec3f& tangent = {1, 0, 0});
+Mesh make_quad(const Vec3f& center, const Vec3f& normal, const Vec2f& size,
+               const Vec3f& tangent = {1, 0, 0});
 /// Disk of `radius` facing `normal`.
 Mesh make_disk(const Vec3f& center, const Vec3f& normal, float radius, int segments = 64);
 /// Cylinder around `axis` (unit), centred at `center`, with optional caps (closed when capped).
-Mesh make_cylinder(const Vec3f& center, const Vec3f& axis, float radius, float height, int segments = 64,
-                   bool caps = true);
+Mesh make_cylinder(const Vec3f& center, const Vec3f& axis, float radius, float height,
+                   int segments = 64, bool caps = true);
 /// Planar polygon from its corners in order (counter-clockwise seen from the front),
 /// fan-triangulated from the first corner; the normal is Newell's normal of the corners.
 Mesh make_polygon(const std::vector<Vec3f>& corners);

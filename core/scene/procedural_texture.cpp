@@ -11,7 +11,8 @@ namespace {
 
 uint32_t hash3(int x, int y, uint64_t seed) {
   uint64_t h = static_cast<uint64_t>(static_cast<uint32_t>(x)) * 0x9E3779B97F4A7C15ull ^
-               (static_cast<uint64_t>(static_cast<uint32_t>(y)) * 0xC2B2AE3D27D4EB4Full) ^ (seed * 0x165667B19E3779F9ull);
+               (static_cast<uint64_t>(static_cast<uint32_t>(y)) * 0xC2B2AE3D27D4EB4Full) ^
+               (seed * 0x165667B19E3779F9ull);
   h ^= h >> 33;
   h *= 0xff51afd7ed558ccdull;
   h ^= h >> 33;
@@ -24,9 +25,12 @@ float value_noise(float x, float y, int period, uint64_t seed) {
   int xi = static_cast<int>(std::floor(x)), yi = static_cast<int>(std::floor(y));
   float fx = x - static_cast<float>(xi), fy = y - static_cast<float>(yi);
   auto wrap = [period](int v) { return ((v % period) + period) % period; };
-  auto lattice = [&](int i, int j) { return static_cast<float>(hash3(wrap(i), wrap(j), seed) >> 8) / 16777216.f; };
+  auto lattice = [&](int i, int j) {
+    return static_cast<float>(hash3(wrap(i), wrap(j), seed) >> 8) / 16777216.f;
+  };
   float sx = fx * fx * (3 - 2 * fx), sy = fy * fy * (3 - 2 * fy);
-  float a = lattice(xi, yi), b = lattice(xi + 1, yi), c = lattice(xi, yi + 1), d = lattice(xi + 1, yi + 1);
+  float a = lattice(xi, yi), b = lattice(xi + 1, yi), c = lattice(xi, yi + 1),
+        d = lattice(xi + 1, yi + 1);
   return (a + (b - a) * sx) * (1 - sy) + (c + (d - c) * sx) * sy;
 }
 
@@ -43,11 +47,16 @@ ProceduralTexture::Kind ProceduralTexture::parse_kind(const std::string& name) {
 
 std::string ProceduralTexture::kind_name() const {
   switch (kind) {
-    case Kind::Checker: return "checker";
-    case Kind::Stripes: return "stripes";
-    case Kind::Grid: return "grid";
-    case Kind::Noise: return "noise";
-    case Kind::Gradient: return "gradient";
+    case Kind::Checker:
+      return "checker";
+    case Kind::Stripes:
+      return "stripes";
+    case Kind::Grid:
+      return "grid";
+    case Kind::Noise:
+      return "noise";
+    case Kind::Gradient:
+      return "gradient";
   }
   return "?";
 }
@@ -61,7 +70,8 @@ Image ProceduralTexture::rasterize() const {
   auto eval = [&](float u, float v) -> float {  // weight of color_b at (u, v)
     switch (kind) {
       case Kind::Checker: {
-        int i = static_cast<int>(std::floor(u * frequency)), j = static_cast<int>(std::floor(v * frequency));
+        int i = static_cast<int>(std::floor(u * frequency)),
+            j = static_cast<int>(std::floor(v * frequency));
         return ((i + j) & 1) ? 1.f : 0.f;
       }
       case Kind::Stripes: {
@@ -69,20 +79,23 @@ Image ProceduralTexture::rasterize() const {
         return (t - std::floor(t)) < 0.5f ? 1.f : 0.f;
       }
       case Kind::Grid: {
-        float fu = u * frequency - std::floor(u * frequency), fv = v * frequency - std::floor(v * frequency);
+        float fu = u * frequency - std::floor(u * frequency),
+              fv = v * frequency - std::floor(v * frequency);
         return (fu < line_width || fv < line_width) ? 1.f : 0.f;
       }
       case Kind::Noise: {
         float sum = 0, amp = 1, norm = 0;
         for (int o = 0; o < octaves; ++o) {
           int p = period << o;
-          sum += amp * value_noise(u * static_cast<float>(p), v * static_cast<float>(p), p, seed + static_cast<uint64_t>(o));
+          sum += amp * value_noise(u * static_cast<float>(p), v * static_cast<float>(p), p,
+                                   seed + static_cast<uint64_t>(o));
           norm += amp;
           amp *= 0.5f;
         }
         return sum / norm;
       }
-      case Kind::Gradient: return u;
+      case Kind::Gradient:
+        return u;
     }
     return 0.f;
   };
@@ -93,9 +106,11 @@ Image ProceduralTexture::rasterize() const {
         float w = 0;
         for (int sy = 0; sy < kSuper; ++sy)
           for (int sx = 0; sx < kSuper; ++sx) {
-            float u = (static_cast<float>(x) + (static_cast<float>(sx) + 0.5f) / kSuper) / static_cast<float>(resolution.x);
+            float u = (static_cast<float>(x) + (static_cast<float>(sx) + 0.5f) / kSuper) /
+                      static_cast<float>(resolution.x);
             // Row 0 is v = 0 (the top of the image), as in glTF.
-            float v = (static_cast<float>(y) + (static_cast<float>(sy) + 0.5f) / kSuper) / static_cast<float>(resolution.y);
+            float v = (static_cast<float>(y) + (static_cast<float>(sy) + 0.5f) / kSuper) /
+                      static_cast<float>(resolution.y);
             w += eval(u, v);
           }
         w /= kSuper * kSuper;

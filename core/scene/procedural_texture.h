@@ -14,12 +14,13 @@ struct ProceduralTexture {
   enum class Kind { Checker, Stripes, Grid, Noise, Gradient };
   Kind kind = Kind::Checker;
   Vec2i resolution{256, 256};
-  float frequency = 8.f;      ///< cells (checker, grid), periods (stripes) or base octave (noise) per unit UV
+  float frequency =
+      8.f;  ///< cells (checker, grid), periods (stripes) or base octave (noise) per unit UV
   Rgb color_a{0.1f}, color_b{0.9f};  ///< linear colours
-  float line_width = 0.05f;   ///< grid: line width as a fraction of a cell
-  int octaves = 4;            ///< noise: fBm octaves
-  uint64_t seed = 0;          ///< noise
-  float angle_deg = 0.f;      ///< stripes: orientation
+  float line_width = 0.05f;          ///< grid: line width as a fraction of a cell
+  int octaves = 4;                   ///< noise: fBm octaves
+  uint64_t seed = 0;                 ///< noise
+  float angle_deg = 0.f;             ///< stripes: orientation
 
   /// Rasterizes the texture with 4x4 supersampling per texel (box filtered, so high
   /// frequencies alias less). Values are linear RGB.

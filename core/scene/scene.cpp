@@ -9,22 +9,32 @@ namespace nrlab {
 
 std::string to_string(MaterialType t) {
   switch (t) {
-    case MaterialType::Diffuse: return "diffuse";
-    case MaterialType::Phong: return "phong";
-    case MaterialType::BlinnPhong: return "blinn_phong";
-    case MaterialType::Conductor: return "conductor";
-    case MaterialType::Dielectric: return "dielectric";
-    case MaterialType::Mirror: return "mirror";
-    case MaterialType::Pbr: return "pbr";
+    case MaterialType::Diffuse:
+      return "diffuse";
+    case MaterialType::Phong:
+      return "phong";
+    case MaterialType::BlinnPhong:
+      return "blinn_phong";
+    case MaterialType::Conductor:
+      return "conductor";
+    case MaterialType::Dielectric:
+      return "dielectric";
+    case MaterialType::Mirror:
+      return "mirror";
+    case MaterialType::Pbr:
+      return "pbr";
   }
   return "?";
 }
 
 std::string to_string(Light::Type t) {
   switch (t) {
-    case Light::Type::Point: return "point";
-    case Light::Type::Spot: return "spot";
-    case Light::Type::Directional: return "directional";
+    case Light::Type::Point:
+      return "point";
+    case Light::Type::Spot:
+      return "spot";
+    case Light::Type::Directional:
+      return "directional";
   }
   return "?";
 }
@@ -35,7 +45,8 @@ bool Material::is_emissive() const {
 }
 
 bool Material::is_transmissive() const {
-  return type == MaterialType::Dielectric || (type == MaterialType::Pbr && (transmission > 0 || transmission_texture.valid()));
+  return type == MaterialType::Dielectric ||
+         (type == MaterialType::Pbr && (transmission > 0 || transmission_texture.valid()));
 }
 
 Bounds3f Mesh::bounds() const {
@@ -88,9 +99,15 @@ SceneStats Scene::stats() const {
   }
   s.bounds = bounds();
   switch (environment.type) {
-    case Environment::Type::None: s.environment = "none"; break;
-    case Environment::Type::Constant: s.environment = format("constant {}", environment.radiance); break;
-    case Environment::Type::Image: s.environment = "image " + environment.file; break;
+    case Environment::Type::None:
+      s.environment = "none";
+      break;
+    case Environment::Type::Constant:
+      s.environment = format("constant {}", environment.radiance);
+      break;
+    case Environment::Type::Image:
+      s.environment = "image " + environment.file;
+      break;
   }
   return s;
 }
@@ -126,28 +143,33 @@ void Scene::validate() const {
       fail(format("mesh '{}' has {} UVs for {} vertices", m.name, m.uvs.size(), nv));
     for (size_t i = 0; i < nv; ++i)
       if (!is_finite(m.positions[i]))
-        fail(format("mesh '{}': vertex {} has a NaN or infinite position {}", m.name, i, m.positions[i]));
+        fail(format("mesh '{}': vertex {} has a NaN or infinite position {}", m.name, i,
+                    m.positions[i]));
     for (size_t i = 0; i < m.normals.size(); ++i)
       if (!is_finite(m.normals[i]))
-        fail(format("mesh '{}': vertex {} has a NaN or infinite normal {}", m.name, i, m.normals[i]));
+        fail(format("mesh '{}': vertex {} has a NaN or infinite normal {}", m.name, i,
+                    m.normals[i]));
     for (size_t i = 0; i < m.uvs.size(); ++i)
       if (!is_finite(m.uvs[i]))
         fail(format("mesh '{}': vertex {} has a NaN or infinite UV {}", m.name, i, m.uvs[i]));
     for (size_t i = 0; i < m.triangles.size(); ++i) {
       const Vec3u& t = m.triangles[i];
       if (t.x >= nv || t.y >= nv || t.z >= nv)
-        fail(format("mesh '{}': triangle {} has vertex index {} but the mesh has {} vertices", m.name, i,
-                    std::max({t.x, t.y, t.z}), nv));
+        fail(format("mesh '{}': triangle {} has vertex index {} but the mesh has {} vertices",
+                    m.name, i, std::max({t.x, t.y, t.z}), nv));
     }
     if (m.material < 0 || static_cast<size_t>(m.material) >= materials.size())
       fail(format("mesh '{}' has material index {} of {}", m.name, m.material, materials.size()));
   }
   for (const auto& mat : materials) {
-    for (const TextureRef* r : {&mat.base_color_texture, &mat.roughness_texture, &mat.metallic_texture,
-                                &mat.transmission_texture, &mat.emission_texture, &mat.normal_texture})
+    for (const TextureRef* r :
+         {&mat.base_color_texture, &mat.roughness_texture, &mat.metallic_texture,
+          &mat.transmission_texture, &mat.emission_texture, &mat.normal_texture})
       if (r->valid() && static_cast<size_t>(r->texture) >= textures.size())
-        fail(format("material '{}' refers to texture {} of {}", mat.name, r->texture, textures.size()));
-    if (!is_finite(mat.base_color) || !is_finite(mat.emission) || !std::isfinite(mat.emission_strength))
+        fail(format("material '{}' refers to texture {} of {}", mat.name, r->texture,
+                    textures.size()));
+    if (!is_finite(mat.base_color) || !is_finite(mat.emission) ||
+        !std::isfinite(mat.emission_strength))
       fail(format("material '{}' has a NaN or infinite colour", mat.name));
   }
   for (const auto& l : lights) {
@@ -155,7 +177,8 @@ void Scene::validate() const {
       fail(format("light '{}' has a NaN or infinite parameter", l.name));
   }
   for (const auto& c : cameras)
-    if (!c.world_from_camera.matrix().is_finite()) fail(format("camera '{}' has a transform that is not finite", c.name));
+    if (!c.world_from_camera.matrix().is_finite())
+      fail(format("camera '{}' has a transform that is not finite", c.name));
 }
 
 }  // namespace nrlab

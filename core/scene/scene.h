@@ -44,7 +44,8 @@ struct TextureRef {
   bool valid() const { return texture >= 0; }
 };
 
-// --- Materials ------------------------------------------------------------------------------------
+// --- Materials
+// ------------------------------------------------------------------------------------
 
 enum class MaterialType {
   Diffuse,     ///< Lambertian, albedo base_color
@@ -71,7 +72,7 @@ struct Material {
   float metallic = 0.f;  ///< Pbr only
   TextureRef metallic_texture;
 
-  Rgb specular{0.04f};   ///< Phong / Blinn-Phong specular albedo
+  Rgb specular{0.04f};    ///< Phong / Blinn-Phong specular albedo
   float exponent = 32.f;  ///< Phong / Blinn-Phong exponent
 
   /// Conductor complex index of refraction; when `use_schlick`, base_color is F0 instead.
@@ -79,17 +80,18 @@ struct Material {
   Rgb k{3.9f, 2.45f, 2.14f};
   bool use_schlick = false;
 
-  float ior = 1.5f;            ///< Dielectric and Pbr transmission (glTF default 1.5)
-  float transmission = 0.f;    ///< Pbr: KHR_materials_transmission factor
+  float ior = 1.5f;          ///< Dielectric and Pbr transmission (glTF default 1.5)
+  float transmission = 0.f;  ///< Pbr: KHR_materials_transmission factor
   TextureRef transmission_texture;
-  bool thin_walled = false;    ///< transmissive surface without volume (glTF without KHR_materials_volume)
-  float thickness = 0.f;       ///< KHR_materials_volume thicknessFactor (informational)
+  bool thin_walled =
+      false;  ///< transmissive surface without volume (glTF without KHR_materials_volume)
+  float thickness = 0.f;  ///< KHR_materials_volume thicknessFactor (informational)
   /// KHR_materials_volume Beer-Lambert absorption (solid transmissive materials): white light
   /// turns into attenuation_color after travelling attenuation_distance (world units) inside.
   Rgb attenuation_color{1.f};
   float attenuation_distance = kInfinity;
 
-  Rgb emission{0.f};           ///< emitted radiance = emission * emission_strength [W/(sr m^2)]
+  Rgb emission{0.f};  ///< emitted radiance = emission * emission_strength [W/(sr m^2)]
   float emission_strength = 1.f;
   TextureRef emission_texture;
 
@@ -110,7 +112,8 @@ struct Material {
   bool is_transmissive() const;
 };
 
-// --- Geometry -------------------------------------------------------------------------------------
+// --- Geometry
+// -------------------------------------------------------------------------------------
 
 /// A triangle mesh with one material (a glTF primitive). Attributes are per vertex; `normals`
 /// and `uvs` are either empty or as long as `positions`.
@@ -156,12 +159,13 @@ struct Light {
   enum class Type { Point, Spot, Directional };
   Type type = Type::Point;
   std::string name;
-  /// Point/spot: radiant intensity [W/sr]; directional: irradiance on a perpendicular surface [W/m^2].
+  /// Point/spot: radiant intensity [W/sr]; directional: irradiance on a perpendicular surface
+  /// [W/m^2].
   Rgb intensity{1.f};
-  Vec3f position{0.f};         ///< point and spot
-  Vec3f direction{0, 0, -1};   ///< spot and directional: the direction light travels (unit)
-  float inner_cone_deg = 0.f;  ///< spot: full intensity inside this half-angle
-  float outer_cone_deg = 45.f; ///< spot: zero outside this half-angle
+  Vec3f position{0.f};          ///< point and spot
+  Vec3f direction{0, 0, -1};    ///< spot and directional: the direction light travels (unit)
+  float inner_cone_deg = 0.f;   ///< spot: full intensity inside this half-angle
+  float outer_cone_deg = 45.f;  ///< spot: zero outside this half-angle
 };
 
 std::string to_string(Light::Type t);
@@ -192,7 +196,8 @@ struct CameraDesc {
   float znear = 1e-4f, zfar = 1e30f;
 };
 
-// --- Scene ----------------------------------------------------------------------------------------
+// --- Scene
+// ----------------------------------------------------------------------------------------
 
 struct SceneStats {
   size_t meshes = 0, instances = 0, triangles = 0, unique_triangles = 0, vertices = 0;

@@ -25,6 +25,7 @@ Material parse_material(const Config& cfg, const SceneNames& names);
 /// Reads an optional RGB colour: a list of 3 non-negative numbers, or one number for grey.
 Rgb get_color(const Config& cfg, std::string_view key, const Rgb& default_value);
 /// Reads a number and fails unless lo <= value <= hi (never clamps).
-float get_in_range(const Config& cfg, std::string_view key, float default_value, float lo, float hi);
+float get_in_range(const Config& cfg, std::string_view key, float default_value, float lo,
+                   float hi);
 
 }  // namespace nrlab::detail

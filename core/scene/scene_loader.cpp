@@ -3,9 +3,9 @@
 #include <map>
 
 #include "core/base/format.h"
-#include "core/base/strings.h"
 #include "core/base/fs.h"
 #include "core/base/log.h"
+#include "core/base/strings.h"
 #include "core/image/image_io.h"
 #include "core/scene/gltf_loader.h"
 #include "core/scene/load.h"
@@ -34,7 +34,8 @@ std::string_view builtin_scene_source(const std::string& name) {
   for (const auto& [n, text] : detail::builtin_scene_sources())
     if (n == name) return text;
   throw InputError("builtin:" + name, format("unknown built-in scene{}; known: {}",
-                                             did_you_mean(name, builtin_scene_names()), join(builtin_scene_names(), ", ")));
+                                             did_you_mean(name, builtin_scene_names()),
+                                             join(builtin_scene_names(), ", ")));
 }
 
 // --- Transforms and cameras ---------------------------------------------------------------------
@@ -53,14 +54,16 @@ Transform parse_transform_step(const Config& c) {
   if (c.has("scale")) {
     Config s = c.node("scale");
     Vec3f sv = s.is_sequence() ? s.as<Vec3f>() : Vec3f(s.as<float>());
-    if (sv.x == 0 || sv.y == 0 || sv.z == 0 || !is_finite(sv)) c.fail("scale", "scale must be finite and non-zero");
+    if (sv.x == 0 || sv.y == 0 || sv.z == 0 || !is_finite(sv))
+      c.fail("scale", "scale must be finite and non-zero");
     t = Transform::scale(sv) * t;
   }
   if (c.has("rotate")) {
     Config r = c.child("rotate");
     Vec3f axis = r.require<Vec3f>("axis");
     float deg = r.require<float>("degrees");
-    if (length(axis) == 0 || !is_finite(axis)) r.fail("axis", "rotation axis must be a non-zero vector");
+    if (length(axis) == 0 || !is_finite(axis))
+      r.fail("axis", "rotation axis must be a non-zero vector");
     t = Transform::rotate(deg, axis) * t;
   }
   if (c.has("translate")) t = Transform::translate(c.require<Vec3f>("translate")) * t;
@@ -75,7 +78,8 @@ Transform parse_transform(const Config& node) {
   Transform t;
   for (const Config& step : node.items()) {
     if (!step.is_map() || step.keys().size() != 1)
-      step.fail("each transform step is a map with exactly one of: translate, rotate, scale, matrix");
+      step.fail(
+          "each transform step is a map with exactly one of: translate, rotate, scale, matrix");
     t = parse_transform_step(step) * t;
   }
   return t;
@@ -85,7 +89,8 @@ CameraDesc parse_camera(const Config& c) {
   CameraDesc cam;
   cam.name = c.get<std::string>("name", "camera");
   std::string type = c.get_choice("type", "perspective", {"perspective", "orthographic"});
-  cam.projection = type == "perspective" ? CameraDesc::Projection::Perspective : CameraDesc::Projection::Orthographic;
+  cam.projection = type == "perspective" ? CameraDesc::Projection::Perspective
+                                         : CameraDesc::Projection::Orthographic;
   if (c.has("matrix")) {
     // world_from_camera, row-major, in the convention the user states.
     Matrix4 m = Matrix4::from_rows(c.get<std::array<float, 16>>("matrix", {}));
@@ -110,27 +115,32 @@ CameraDesc parse_camera(const Config& c) {
   }
   if (cam.projection == CameraDesc::Projection::Perspective) {
     cam.fov_y_deg = c.get<float>("fov", 40.f);
-    if (!(cam.fov_y_deg > 0 && cam.fov_y_deg < 180)) c.fail("fov", "vertical field of view must be in (0, 180) degrees");
+    if (!(cam.fov_y_deg > 0 && cam.fov_y_deg < 180))
+      c.fail("fov", "vertical field of view must be in (0, 180) degrees");
   } else {
     cam.ortho_height = c.get<float>("height", 2.f);
-    if (!(cam.ortho_height > 0) || !std::isfinite(cam.ortho_height)) c.fail("height", "must be positive");
+    if (!(cam.ortho_height > 0) || !std::isfinite(cam.ortho_height))
+      c.fail("height", "must be positive");
   }
   cam.znear = c.get<float>("near", 1e-4f);
-  if (!(cam.znear >= 0) || !std::isfinite(cam.znear)) c.fail("near", "must be finite and non-negative");
+  if (!(cam.znear >= 0) || !std::isfinite(cam.znear))
+    c.fail("near", "must be finite and non-negative");
   return cam;
 }
 
-// --- Objects --------------------------------------------------------------------------------------
+// --- Objects
+// --------------------------------------------------------------------------------------
 
 namespace {
 
 struct ObjectRecord {
-  std::vector<int> meshes;  // meshes placed by this object (for `instance`)
+  std::vector<int> meshes;            // meshes placed by this object (for `instance`)
   std::vector<Transform> transforms;  // each mesh's placement relative to the object's transform
 };
 
 int resolve_material(const Config& o, Scene& scene, const detail::SceneNames& names) {
-  if (!o.has("material")) o.fail("material", "every object needs a material (a name from `materials`, or a map)");
+  if (!o.has("material"))
+    o.fail("material", "every object needs a material (a name from `materials`, or a map)");
   Config mc = o.node("material");
   if (mc.is_map()) {
     scene.materials.push_back(detail::parse_material(mc, names));
@@ -142,7 +152,8 @@ int resolve_material(const Config& o, Scene& scene, const detail::SceneNames& na
   if (it == names.materials.end()) {
     std::vector<std::string> known;
     for (const auto& [n, i] : names.materials) known.push_back(n);
-    o.fail("material", format("unknown material '{}'{}; known: {}", name, did_you_mean(name, known), join(known, ", ")));
+    o.fail("material", format("unknown material '{}'{}; known: {}", name, did_you_mean(name, known),
+                              join(known, ", ")));
   }
   return it->second;
 }
@@ -176,7 +187,8 @@ Mesh make_primitive(const std::string& type, const Config& o) {
   if (type == "box") {
     Vec3f center = o.get<Vec3f>("center", {0, 0, 0});
     Vec3f size = o.get<Vec3f>("size", {1, 1, 1});
-    if (!(size.x > 0 && size.y > 0 && size.z > 0)) o.fail("size", "all three sizes must be positive");
+    if (!(size.x > 0 && size.y > 0 && size.z > 0))
+      o.fail("size", "all three sizes must be positive");
     return make_box(center, size);
   }
   if (type == "quad") {
@@ -218,8 +230,8 @@ Mesh make_primitive(const std::string& type, const Config& o) {
 
 void parse_objects(const Config& root, Scene& scene, const detail::SceneNames& names) {
   std::map<std::string, ObjectRecord> records;
-  const std::vector<std::string> kTypes = {"sphere", "icosphere", "box",     "quad", "disk",
-                                           "cylinder", "polygon", "mesh", "instance"};
+  const std::vector<std::string> kTypes = {"sphere",   "icosphere", "box",  "quad",    "disk",
+                                           "cylinder", "polygon",   "mesh", "instance"};
   int index = 0;
   for (const Config& o : root.sequence("objects")) {
     if (!o.is_map()) o.fail("an object must be a map of keys");
@@ -227,7 +239,8 @@ void parse_objects(const Config& root, Scene& scene, const detail::SceneNames& n
     if (type.empty()) o.fail("type", "every object needs a type");
     std::string name = o.get<std::string>("name", format("{}{}", type, index++));
     if (records.count(name)) o.fail("name", format("object '{}' is defined twice", name));
-    Transform world_from_object = o.has("transform") ? parse_transform(o.node("transform")) : Transform();
+    Transform world_from_object =
+        o.has("transform") ? parse_transform(o.node("transform")) : Transform();
 
     ObjectRecord rec;
     if (type == "instance") {
@@ -236,7 +249,8 @@ void parse_objects(const Config& root, Scene& scene, const detail::SceneNames& n
       auto it = records.find(of);
       if (it == records.end()) o.fail("of", format("no earlier object is called '{}'", of));
       for (size_t m = 0; m < it->second.meshes.size(); ++m)
-        scene.instances.push_back({name, it->second.meshes[m], world_from_object * it->second.transforms[m]});
+        scene.instances.push_back(
+            {name, it->second.meshes[m], world_from_object * it->second.transforms[m]});
       rec = it->second;
     } else if (type == "mesh") {
       // A model file: its meshes, materials, lights and cameras are appended, placed by
@@ -259,13 +273,15 @@ void parse_objects(const Config& root, Scene& scene, const detail::SceneNames& n
       }
       if (o.has("material")) {
         int material = resolve_material(o, scene, names);
-        for (size_t m = first_mesh; m < scene.meshes.size(); ++m) scene.meshes[m].material = material;
+        for (size_t m = first_mesh; m < scene.meshes.size(); ++m)
+          scene.meshes[m].material = material;
       }
       if (o.get<bool>("flip_normals", false))
         for (size_t m = first_mesh; m < scene.meshes.size(); ++m) flip_faces(scene.meshes[m]);
       for (size_t i = first_instance; i < scene.instances.size(); ++i) {
         rec.meshes.push_back(scene.instances[i].mesh);
-        rec.transforms.push_back(world_from_object.inverse() * scene.instances[i].world_from_object);
+        rec.transforms.push_back(world_from_object.inverse() *
+                                 scene.instances[i].world_from_object);
       }
     } else {
       Mesh mesh = make_primitive(type, o);
@@ -282,14 +298,16 @@ void parse_objects(const Config& root, Scene& scene, const detail::SceneNames& n
   }
 }
 
-// --- Lights and environment -------------------------------------------------------------------------
+// --- Lights and environment
+// -------------------------------------------------------------------------
 
 Rgb get_intensity(const Config& l, const char* power_key, float power_to_intensity) {
   // Either an explicit radiometric value, or a power/colour pair converted to it.
   if (l.has(power_key)) {
     float power = get_in_range(l, power_key, 0.f, 0.f, 1e30f);
     Rgb color = get_color(l, "color", Rgb(1.f));
-    if (l.has("intensity")) l.fail("intensity", format("give either `intensity` or `{}`, not both", power_key));
+    if (l.has("intensity"))
+      l.fail("intensity", format("give either `intensity` or `{}`, not both", power_key));
     return color * (power * power_to_intensity);
   }
   return get_color(l, "intensity", Rgb(1.f));
@@ -325,7 +343,8 @@ void parse_lights(const Config& root, Scene& scene) {
       light.direction = get_direction(l, light.position, true);
       light.outer_cone_deg = get_in_range(l, "outer_angle", 30.f, 0.01f, 90.f);
       light.inner_cone_deg = get_in_range(l, "inner_angle", 0.f, 0.f, light.outer_cone_deg);
-      // Power of a spot light is quoted for its full cone, as pbrt does: I = P / (2 pi (1 - cos outer)).
+      // Power of a spot light is quoted for its full cone, as pbrt does: I = P / (2 pi (1 - cos
+      // outer)).
       float solid_angle = 2 * kPi * (1 - std::cos(radians(light.outer_cone_deg)));
       light.intensity = get_intensity(l, "power", 1.f / solid_angle);
     } else {
@@ -348,7 +367,8 @@ void parse_environment(const Config& root, Scene& scene) {
     // An equirectangular (latitude-longitude) map; see Environment in scene.h for the mapping.
     fs::path file = e.require_path("file");
     Image img = read_image(file);
-    if (!img.all_finite()) throw InputError(file.string(), "environment map contains NaN or infinite values");
+    if (!img.all_finite())
+      throw InputError(file.string(), "environment map contains NaN or infinite values");
     for (float v : img.values())
       if (v < 0) throw InputError(file.string(), "environment map contains negative values");
     scene.environment.type = Environment::Type::Image;
@@ -394,7 +414,8 @@ Scene load_scene(const std::string& spec) {
   if (ends_with_ci(spec, ".gltf") || ends_with_ci(spec, ".glb")) return load_gltf(path);
   if (ends_with_ci(spec, ".obj")) return load_obj(path);
   require_file(path, "scene file");
-  throw InputError(spec, "unsupported scene format (expected builtin:NAME, .yaml, .yml, .gltf, .glb or .obj)");
+  throw InputError(
+      spec, "unsupported scene format (expected builtin:NAME, .yaml, .yml, .gltf, .glb or .obj)");
 }
 
 }  // namespace nrlab

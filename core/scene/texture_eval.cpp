@@ -9,8 +9,10 @@ namespace {
 // Maps an integer texel coordinate into [0, n) according to the wrap mode.
 int wrap_index(int i, int n, TextureWrap mode) {
   switch (mode) {
-    case TextureWrap::Repeat: return ((i % n) + n) % n;
-    case TextureWrap::Clamp: return clamp(i, 0, n - 1);
+    case TextureWrap::Repeat:
+      return ((i % n) + n) % n;
+    case TextureWrap::Clamp:
+      return clamp(i, 0, n - 1);
     case TextureWrap::Mirror: {
       int period = 2 * n;
       int m = ((i % period) + period) % period;
@@ -56,7 +58,8 @@ Vec4f sample_texture(const Texture& tex, const Vec2f& uv) {
   float fx = x - static_cast<float>(x0), fy = y - static_cast<float>(y0);
   int xa = wrap_index(x0, w, tex.wrap_u), xb = wrap_index(x0 + 1, w, tex.wrap_u);
   int ya = wrap_index(y0, h, tex.wrap_v), yb = wrap_index(y0 + 1, h, tex.wrap_v);
-  Vec4f a = texel(img, xa, ya), b = texel(img, xb, ya), c = texel(img, xa, yb), d = texel(img, xb, yb);
+  Vec4f a = texel(img, xa, ya), b = texel(img, xb, ya), c = texel(img, xa, yb),
+        d = texel(img, xb, yb);
   return (a * (1 - fx) + b * fx) * (1 - fy) + (c * (1 - fx) + d * fx) * fy;
 }
 

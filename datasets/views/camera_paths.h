@@ -16,7 +16,7 @@ struct CameraPath {
   Kind kind = Kind::Hemisphere;
   Vec3f target{0.f};
   float radius = 4.f;
-  Vec3f up{0, 1, 0};        ///< the hemisphere's pole and every camera's up vector
+  Vec3f up{0, 1, 0};               ///< the hemisphere's pole and every camera's up vector
   float min_elevation_deg = 5.f;   ///< hemisphere/spiral: lowest elevation above the equator
   float max_elevation_deg = 85.f;  ///< hemisphere/spiral: highest elevation
   float spiral_turns = 2.f;        ///< spiral: turns around the up axis over the whole path

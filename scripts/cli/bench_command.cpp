@@ -17,7 +17,8 @@ int parse_int_option(const Args& args, const std::string& name, int default_valu
   int n = 0;
   auto [ptr, ec] = std::from_chars(v->data(), v->data() + v->size(), n);
   if (ec != std::errc() || ptr != v->data() + v->size() || n < lo || n > hi)
-    throw ConfigError({"command line"}, "", format("--{} expects an integer in [{}, {}], got '{}'", name, lo, hi, *v));
+    throw ConfigError({"command line"}, "",
+                      format("--{} expects an integer in [{}, {}], got '{}'", name, lo, hi, *v));
   return n;
 }
 
@@ -27,7 +28,8 @@ int bench_embree(const Args& args) {
   o.width = o.height = parse_int_option(args, "size", quick ? 128 : 512, 8, 8192);
   o.repetitions = parse_int_option(args, "repetitions", quick ? 2 : 5, 1, 1000);
   o.build_repetitions = quick ? 1 : 3;
-  int min_triangles = parse_int_option(args, "triangles", quick ? 100000 : 1000000, 1000, 100000000);
+  int min_triangles =
+      parse_int_option(args, "triangles", quick ? 100000 : 1000000, 1000, 100000000);
   args.check_options_used();
 
   Scene cornell = load_scene("builtin:cornell_box");
@@ -41,7 +43,8 @@ int bench_embree(const Args& args) {
 
 int run_bench(const Args& args) {
   if (args.positionals.size() != 1 || !args.overrides.empty())
-    throw ConfigError({"command line"}, "", "usage: nrlab bench embree [options] (see nrlab bench --help)");
+    throw ConfigError({"command line"}, "",
+                      "usage: nrlab bench embree [options] (see nrlab bench --help)");
   const std::string& name = args.positionals[0];
   if (name == "embree") return bench_embree(args);
   throw ConfigError({"command line"}, "", format("unknown benchmark '{}'; known: embree", name));
@@ -54,7 +57,8 @@ void register_bench_command(CommandRegistry& r) {
     Command c;
     c.summary = "run a benchmark and print its figures (embree)";
     c.usage =
-        "Usage: nrlab bench embree [--quick] [--size N] [--repetitions N] [--triangles N] [--threads N]\n\n"
+        "Usage: nrlab bench embree [--quick] [--size N] [--repetitions N] [--triangles N] "
+        "[--threads N]\n\n"
         "embree: ray throughput (Mrays/s) of primary (coherent) and incoherent (cosine bounce)\n"
         "rays through the single-ray and batched APIs, default and robust mode, with 1 and 2\n"
         "threads, on the Cornell box and on a procedural scene of at least --triangles\n"

@@ -22,15 +22,19 @@ std::optional<std::string> Args::option(const std::string& name) const {
   return std::nullopt;
 }
 
-bool Args::flag(const std::string& name) const { return option(name).has_value(); }
+bool Args::flag(const std::string& name) const {
+  return option(name).has_value();
+}
 
 void Args::check_options_used() const {
   for (const auto& [n, v] : options)
     if (std::find(m_used.begin(), m_used.end(), n) == m_used.end())
-      throw ConfigError({"command line"}, "", format("unknown option '--{}'{}", n, did_you_mean(n, m_used)));
+      throw ConfigError({"command line"}, "",
+                        format("unknown option '--{}'{}", n, did_you_mean(n, m_used)));
 }
 
-Args parse_args(const std::vector<std::string>& argv, const std::vector<std::string>& value_options) {
+Args parse_args(const std::vector<std::string>& argv,
+                const std::vector<std::string>& value_options) {
   Args a;
   const SourceLocation where{"command line"};
   auto takes_value = [&](const std::string& n) {
@@ -51,7 +55,8 @@ Args parse_args(const std::vector<std::string>& argv, const std::vector<std::str
       }
       if (takes_value(name)) {
         if (!has_inline) {
-          if (i + 1 >= argv.size()) throw ConfigError(where, "", format("option --{} needs a value", name));
+          if (i + 1 >= argv.size())
+            throw ConfigError(where, "", format("option --{} needs a value", name));
           value = argv[++i];
         }
       } else if (has_inline) {
@@ -63,7 +68,8 @@ Args parse_args(const std::vector<std::string>& argv, const std::vector<std::str
         int n = -1;
         auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), n);
         if (ec != std::errc() || ptr != value.data() + value.size() || n < 0)
-          throw ConfigError(where, "", format("--threads expects a non-negative integer, got '{}'", value));
+          throw ConfigError(where, "",
+                            format("--threads expects a non-negative integer, got '{}'", value));
         a.threads = n;
       } else if (name == "log-level") {
         a.log_level = value;
@@ -106,7 +112,8 @@ void print_main_help() {
     std::printf("  %-10s %s\n", e.name.c_str(), c.summary.c_str());
   }
   std::printf(
-      "\nCommon options: --out DIR, --threads N (0 = all cores), --log-level debug|info|warn|error.\n"
+      "\nCommon options: --out DIR, --threads N (0 = all cores), --log-level "
+      "debug|info|warn|error.\n"
       "Configs take key=value overrides, e.g. sampler.spp=64 film.resolution=[128,128].\n"
       "Exit codes: 0 success, 2 bad config or input, 1 internal error.\n");
 }
@@ -132,11 +139,13 @@ int run_main(const std::vector<std::string>& argv) {
     }
     const auto* entry = commands().find(argv[0]);
     if (!entry)
-      throw ConfigError({"command line"}, "",
-                        format("unknown command '{}'{}; commands: {}", argv[0], did_you_mean(argv[0], commands().names()),
-                               join(commands().names(), ", ")));
+      throw ConfigError(
+          {"command line"}, "",
+          format("unknown command '{}'{}; commands: {}", argv[0],
+                 did_you_mean(argv[0], commands().names()), join(commands().names(), ", ")));
     Command cmd = entry->factory();
-    Args args = parse_args(std::vector<std::string>(argv.begin() + 1, argv.end()), cmd.value_options);
+    Args args =
+        parse_args(std::vector<std::string>(argv.begin() + 1, argv.end()), cmd.value_options);
     if (args.help) {
       std::printf("%s", cmd.usage.c_str());
       return 0;

@@ -37,11 +37,12 @@ struct Args {
 /// Parses argv after the command. `value_options` are the --names that take a value (besides
 /// the common ones); anything else starting with "--" is a flag. ConfigError on a malformed
 /// option (missing value, non-integer thread count).
-Args parse_args(const std::vector<std::string>& argv, const std::vector<std::string>& value_options = {});
+Args parse_args(const std::vector<std::string>& argv,
+                const std::vector<std::string>& value_options = {});
 
 struct Command {
-  std::string summary;    ///< one line for `nrlab --help`
-  std::string usage;      ///< the full --help text of the command
+  std::string summary;  ///< one line for `nrlab --help`
+  std::string usage;    ///< the full --help text of the command
   std::vector<std::string> value_options;
   std::function<int(const Args&)> run;
 };

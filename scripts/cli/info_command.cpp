@@ -49,7 +49,8 @@ int run_info(const Args& args) {
   bool as_json = args.flag("json");
   args.check_options_used();
   if (args.positionals.size() != 1 || !args.overrides.empty())
-    throw ConfigError({"command line"}, "", "usage: nrlab info SCENE [--json] (see nrlab info --help)");
+    throw ConfigError({"command line"}, "",
+                      "usage: nrlab info SCENE [--json] (see nrlab info --help)");
   Scene scene = load_scene(args.positionals[0]);
   Json j = scene_info_json(scene);
   if (as_json) {
@@ -58,15 +59,16 @@ int run_info(const Args& args) {
   }
   SceneStats s = scene.stats();
   std::printf("scene        %s (%s)\n", scene.name.c_str(), scene.source.c_str());
-  std::printf("triangles    %zu (%zu unique, %zu vertices)\n", s.triangles, s.unique_triangles, s.vertices);
+  std::printf("triangles    %zu (%zu unique, %zu vertices)\n", s.triangles, s.unique_triangles,
+              s.vertices);
   std::printf("meshes       %zu in %zu instances\n", s.meshes, s.instances);
   std::string mats;
   for (const auto& [t, n] : j.at("materials").as_object()) mats += format("{} {}, ", n.as_int(), t);
   if (!mats.empty()) mats.resize(mats.size() - 2);
   std::printf("materials    %zu (%s)\n", s.materials, mats.c_str());
   std::printf("textures     %zu (%.1f MB)\n", s.textures, j.at("texture_megabytes").as_number());
-  std::printf("lights       %zu emissive triangles, %zu point, %zu spot, %zu directional\n", s.emissive_triangles,
-              s.point_lights, s.spot_lights, s.directional_lights);
+  std::printf("lights       %zu emissive triangles, %zu point, %zu spot, %zu directional\n",
+              s.emissive_triangles, s.point_lights, s.spot_lights, s.directional_lights);
   std::printf("environment  %s\n", s.environment.c_str());
   std::printf("bounds       %s\n", s.bounds.to_string().c_str());
   std::printf("cameras      %zu\n", s.cameras);

@@ -12,7 +12,8 @@ namespace {
 int run_render(const Args& args) {
   args.check_options_used();
   if (args.positionals.size() != 1)
-    throw ConfigError({"command line"}, "", "usage: nrlab render CONFIG [key=value ...] (see nrlab render --help)");
+    throw ConfigError({"command line"}, "",
+                      "usage: nrlab render CONFIG [key=value ...] (see nrlab render --help)");
   Config cfg = Config::load(args.positionals[0], "render");
   cfg.apply_overrides(args.overrides);
   // --threads on the command line wins over the config's `threads`.

@@ -16,7 +16,10 @@ TEST(SphericalHarmonics, BasisIsOrthonormal) {
     double z = -1 + (i + 0.5) * 2.0 / n, r = std::sqrt(1 - z * z);
     for (int j = 0; j < 2 * n; ++j) {
       double phi = (j + 0.5) * kPi / n;
-      sh_eval(4, Vec3f(static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)), static_cast<float>(z)), y);
+      sh_eval(4,
+              Vec3f(static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)),
+                    static_cast<float>(z)),
+              y);
       for (int a = 0; a < 25; ++a)
         for (int b = 0; b < 25; ++b) gram[static_cast<size_t>(a * 25 + b)] += y[a] * y[b];
     }
@@ -24,14 +27,17 @@ TEST(SphericalHarmonics, BasisIsOrthonormal) {
   double cell = (2.0 / n) * (kPi / n);
   for (int a = 0; a < 25; ++a)
     for (int b = 0; b < 25; ++b)
-      EXPECT_NEAR(gram[static_cast<size_t>(a * 25 + b)] * cell, a == b ? 1.0 : 0.0, 1e-3) << a << "," << b;
+      EXPECT_NEAR(gram[static_cast<size_t>(a * 25 + b)] * cell, a == b ? 1.0 : 0.0, 1e-3)
+          << a << "," << b;
 }
 
 TEST(ShIrradiance, ConstantAndCosineEnvironments) {
   using classical::ShRgb9;
   // Constant radiance L: irradiance is pi L for every normal.
-  ShRgb9 e = classical::irradiance_from_radiance(classical::project_radiance([](const Vec3f&) { return Rgb(2.f); }));
-  for (Vec3f n : {Vec3f(0, 0, 1), Vec3f(1, 0, 0), normalize(Vec3f(1, -2, 3))}) EXPECT_NEAR(e.eval(n).x, 2 * kPi, 1e-3);
+  ShRgb9 e = classical::irradiance_from_radiance(
+      classical::project_radiance([](const Vec3f&) { return Rgb(2.f); }));
+  for (Vec3f n : {Vec3f(0, 0, 1), Vec3f(1, 0, 0), normalize(Vec3f(1, -2, 3))})
+    EXPECT_NEAR(e.eval(n).x, 2 * kPi, 1e-3);
   // Radiance max(0, z) ("sky" from +z): E(n = +z) = integral of cos^2 over the hemisphere
   // = 2 pi / 3, E(-z) = 0. The degree-2 truncation is within 1% of these for this lobe's
   // smooth part (the known error of the 9-coefficient approximation, Ramamoorthi-Hanrahan).

@@ -43,7 +43,8 @@ TEST(CameraPaths, FibonacciCoverageIsEven) {
   auto poses = path.poses(200);
   float worst = 0;
   for (int i = 0; i < 2000; ++i) {
-    float z = -1 + 2 * (static_cast<float>(i) + 0.5f) / 2000.f, phi = 2.399963f * static_cast<float>(i);
+    float z = -1 + 2 * (static_cast<float>(i) + 0.5f) / 2000.f,
+          phi = 2.399963f * static_cast<float>(i);
     Vec3f d(std::sqrt(1 - z * z) * std::cos(phi), z, std::sqrt(1 - z * z) * std::sin(phi));
     float best = -1;
     for (const auto& p : poses) best = std::max(best, dot(d, normalize(p.point({0, 0, 0}))));

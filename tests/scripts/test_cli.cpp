@@ -21,11 +21,14 @@ CliResult run(const std::vector<std::string>& args) {
   ::testing::internal::CaptureStdout();
   ::testing::internal::CaptureStderr();
   int code = cli::run_main(args);
-  CliResult r{code, ::testing::internal::GetCapturedStdout(), ::testing::internal::GetCapturedStderr()};
+  CliResult r{code, ::testing::internal::GetCapturedStdout(),
+              ::testing::internal::GetCapturedStderr()};
   return r;
 }
 
-std::string config_path(const std::string& rel) { return (testing::source_dir() / "configs" / rel).string(); }
+std::string config_path(const std::string& rel) {
+  return (testing::source_dir() / "configs" / rel).string();
+}
 
 TEST(Cli, HelpForEveryCommand) {
   CliResult main_help = run({"--help"});
@@ -49,8 +52,8 @@ TEST(Cli, HelpForEveryCommand) {
 TEST(Cli, RenderWritesImagesSummaryAndResolvedConfig) {
   testing::ScratchDir dir;
   auto out = dir / "run";
-  CliResult r = run({"render", config_path("render/quickstart.yaml"), "film.resolution=[48,32]", "sampler.spp=4",
-                     "--out", out.string(), "--log-level", "warn"});
+  CliResult r = run({"render", config_path("render/quickstart.yaml"), "film.resolution=[48,32]",
+                     "sampler.spp=4", "--out", out.string(), "--log-level", "warn"});
   set_log_level(LogLevel::Info);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find(out.string()), std::string::npos) << r.out;
@@ -70,12 +73,14 @@ TEST(Cli, RenderWritesImagesSummaryAndResolvedConfig) {
   EXPECT_TRUE(summary.at("provenance").at("libraries").find("libtorch"));
   // The resolved config renders the same image again (deterministic seeds).
   auto again = dir / "again";
-  CliResult r2 = run({"render", (out / "config.yaml").string(), "--out", again.string(), "--log-level", "warn"});
+  CliResult r2 = run(
+      {"render", (out / "config.yaml").string(), "--out", again.string(), "--log-level", "warn"});
   set_log_level(LogLevel::Info);
   ASSERT_EQ(r2.code, 0) << r2.err;
   EXPECT_EQ(read_image(again / "image.exr").values(), exr.values());
   // No temporary files are left behind.
-  for (auto& e : fs::directory_iterator(out)) EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos);
+  for (auto& e : fs::directory_iterator(out))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos);
 }
 
 TEST(Cli, InfoPrintsSceneStatistics) {
@@ -101,15 +106,20 @@ TEST(Cli, BadInputFailsCleanlyWithExitCode2) {
   dir.write("missing_scene.yaml", "scene: does_not_exist.yaml\n");
   dir.write("empty_scene.yaml", "scene:\n  materials: [{name: m}]\n");
   dir.write("nan_vertex.yaml",
-            "scene:\n  materials: [{name: m}]\n  objects: [{type: polygon, material: m, vertices: [[0, 0, 0], [1, .nan, 0], [0, 1, 0]]}]\n");
+            "scene:\n  materials: [{name: m}]\n  objects: [{type: polygon, material: m, vertices: "
+            "[[0, 0, 0], [1, .nan, 0], [0, 1, 0]]}]\n");
   dir.write("degenerate.yaml",
-            "scene:\n  materials: [{name: m}]\n  objects: [{type: polygon, material: m, vertices: [[0, 0, 0], [1, 1, 1], [2, 2, 2]]}]\n");
-  dir.write("no_meshes.gltf", R"({"asset": {"version": "2.0"}, "nodes": [{}], "scenes": [{"nodes": [0]}]})");
+            "scene:\n  materials: [{name: m}]\n  objects: [{type: polygon, material: m, vertices: "
+            "[[0, 0, 0], [1, 1, 1], [2, 2, 2]]}]\n");
+  dir.write("no_meshes.gltf",
+            R"({"asset": {"version": "2.0"}, "nodes": [{}], "scenes": [{"nodes": [0]}]})");
   dir.write("gltf_scene.yaml", "scene: no_meshes.gltf\ncamera: {position: [0, 0, 5]}\n");
   dir.write("inside.yaml",
-            "scene:\n  materials: [{name: m, double_sided: false}]\n  objects: [{type: sphere, radius: 2, material: m}]\n"
+            "scene:\n  materials: [{name: m, double_sided: false}]\n  objects: [{type: sphere, "
+            "radius: 2, material: m}]\n"
             "  camera: {position: [0, 0, 0.5], look_at: [0, 0, 0]}\n");
-  dir.write("no_camera.yaml", "scene:\n  materials: [{name: m}]\n  objects: [{type: box, material: m}]\n");
+  dir.write("no_camera.yaml",
+            "scene:\n  materials: [{name: m}]\n  objects: [{type: box, material: m}]\n");
   struct Case {
     std::string file;
     std::vector<std::string> extra;
@@ -117,8 +127,13 @@ TEST(Cli, BadInputFailsCleanlyWithExitCode2) {
   };
   const Case cases[] = {
       {"malformed.yaml", {}, "malformed.yaml:3:1: malformed YAML"},
-      {"unknown_key.yaml", {}, "unknown_key.yaml:4:3: key 'sampler.sede': unknown key, or not used by this component (did you mean 'seed'?)"},
-      {"wrong_type.yaml", {}, "wrong_type.yaml:3:8: key 'sampler.spp': expected an integer, found 'many'"},
+      {"unknown_key.yaml",
+       {},
+       "unknown_key.yaml:4:3: key 'sampler.sede': unknown key, or not used by this component (did "
+       "you mean 'seed'?)"},
+      {"wrong_type.yaml",
+       {},
+       "wrong_type.yaml:3:8: key 'sampler.spp': expected an integer, found 'many'"},
       {"missing_scene.yaml", {}, "does_not_exist.yaml: config file not found"},
       {"empty_scene.yaml", {}, "the scene is empty"},
       {"nan_vertex.yaml", {}, "NaN is not a valid value"},
@@ -126,7 +141,9 @@ TEST(Cli, BadInputFailsCleanlyWithExitCode2) {
       {"gltf_scene.yaml", {}, "no_meshes.gltf"},
       {"inside.yaml", {}, "the camera at [0, 0, 0.5] is inside the closed object"},
       {"no_camera.yaml", {}, "key 'camera': the scene defines no camera"},
-      {"unknown_key.yaml", {"sampler.sede=3", "integrator.type=aoo"}, "unknown integrator 'aoo' (did you mean 'ao'?)"},
+      {"unknown_key.yaml",
+       {"sampler.sede=3", "integrator.type=aoo"},
+       "unknown integrator 'aoo' (did you mean 'ao'?)"},
       {"missing_file.yaml", {}, "missing_file.yaml: config file not found"},
   };
   for (const auto& c : cases) {

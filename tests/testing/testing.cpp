@@ -1,15 +1,17 @@
 #include "tests/testing/testing.h"
 
-#include <unistd.h>
-
 #include <cstdlib>
 #include <fstream>
+
+#include <unistd.h>
 
 #include "core/base/log.h"
 
 namespace nrlab::testing {
 
-std::filesystem::path source_dir() { return NRLAB_SOURCE_DIR; }
+std::filesystem::path source_dir() {
+  return NRLAB_SOURCE_DIR;
+}
 
 ScratchDir::ScratchDir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
@@ -42,7 +44,9 @@ LogCapture::LogCapture() {
   });
 }
 
-LogCapture::~LogCapture() { set_log_sink({}); }
+LogCapture::~LogCapture() {
+  set_log_sink({});
+}
 
 size_t LogCapture::count(std::string_view s) const {
   size_t n = 0;

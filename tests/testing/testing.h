@@ -1,12 +1,12 @@
 // Shared test helpers: a scratch folder per test, access to the source tree.
 #pragma once
 
-#include <gtest/gtest.h>
-
 #include <filesystem>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "core/base/fs.h"
 #include "core/math/vector.h"
@@ -47,20 +47,21 @@ std::string base64(const std::string& bytes);
 
 /// EXPECTs every component of `a` within `tol` of `b` (failures print both vectors).
 inline void expect_near(const Vec3f& a, const Vec3f& b, float tol = 1e-5f) {
-  EXPECT_TRUE(std::fabs(a.x - b.x) <= tol && std::fabs(a.y - b.y) <= tol && std::fabs(a.z - b.z) <= tol)
+  EXPECT_TRUE(std::fabs(a.x - b.x) <= tol && std::fabs(a.y - b.y) <= tol &&
+              std::fabs(a.z - b.z) <= tol)
       << a << " vs " << b << " (tolerance " << tol << ")";
 }
 
 /// EXPECT that `statement` throws E whose what() contains `substring`.
-#define NR_EXPECT_THROW_MSG(statement, E, substring)                                   \
-  do {                                                                                 \
-    try {                                                                              \
-      statement;                                                                       \
-      ADD_FAILURE() << "expected " #E " containing \"" << (substring) << "\"";        \
-    } catch (const E& nr_e_) {                                                         \
-      EXPECT_NE(std::string(nr_e_.what()).find(substring), std::string::npos)          \
-          << "message: " << nr_e_.what();                                              \
-    }                                                                                  \
+#define NR_EXPECT_THROW_MSG(statement, E, substring)                           \
+  do {                                                                         \
+    try {                                                                      \
+      statement;                                                               \
+      ADD_FAILURE() << "expected " #E " containing \"" << (substring) << "\""; \
+    } catch (const E& nr_e_) {                                                 \
+      EXPECT_NE(std::string(nr_e_.what()).find(substring), std::string::npos)  \
+          << "message: " << nr_e_.what();                                      \
+    }                                                                          \
   } while (false)
 
 }  // namespace nrlab::testing

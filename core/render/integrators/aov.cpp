@@ -32,7 +32,8 @@ Rgb material_albedo(const Scene& scene, const Material& m, const Vec2f& uv) {
 class AlbedoIntegrator : public Integrator {
  public:
   explicit AlbedoIntegrator(const Config&) {}
-  LiSample li(const Ray& ray, Sampler&, const RenderContext& ctx, IntegratorCounters& counters) const override {
+  LiSample li(const Ray& ray, Sampler&, const RenderContext& ctx,
+              IntegratorCounters& counters) const override {
     ++counters.camera_rays;
     auto hit = ctx.accel.intersect(ray);
     if (!hit) return {};
@@ -50,7 +51,8 @@ class NormalsIntegrator : public Integrator {
     m_shading = cfg.get_choice("normal", "shading", {"shading", "geometric"}) == "shading";
     m_face_forward = cfg.get<bool>("face_forward", false);
   }
-  LiSample li(const Ray& ray, Sampler&, const RenderContext& ctx, IntegratorCounters& counters) const override {
+  LiSample li(const Ray& ray, Sampler&, const RenderContext& ctx,
+              IntegratorCounters& counters) const override {
     ++counters.camera_rays;
     auto hit = ctx.accel.intersect(ray);
     if (!hit) return {};
@@ -74,7 +76,8 @@ class NormalsIntegrator : public Integrator {
   }
   std::string name() const override { return "normals"; }
   std::string to_string() const override {
-    return format("NormalsIntegrator({}, face_forward {})", m_shading ? "shading" : "geometric", m_face_forward);
+    return format("NormalsIntegrator({}, face_forward {})", m_shading ? "shading" : "geometric",
+                  m_face_forward);
   }
 
  private:
@@ -87,7 +90,8 @@ class DepthIntegrator : public Integrator {
   explicit DepthIntegrator(const Config& cfg) {
     m_z = cfg.get_choice("depth", "distance", {"distance", "z"}) == "z";
   }
-  LiSample li(const Ray& ray, Sampler&, const RenderContext& ctx, IntegratorCounters& counters) const override {
+  LiSample li(const Ray& ray, Sampler&, const RenderContext& ctx,
+              IntegratorCounters& counters) const override {
     ++counters.camera_rays;
     auto hit = ctx.accel.intersect(ray);
     if (!hit) return {};
@@ -116,7 +120,9 @@ class DepthIntegrator : public Integrator {
     return out;
   }
   std::string name() const override { return "depth"; }
-  std::string to_string() const override { return format("DepthIntegrator({})", m_z ? "z" : "distance"); }
+  std::string to_string() const override {
+    return format("DepthIntegrator({})", m_z ? "z" : "distance");
+  }
 
  private:
   bool m_z = false;

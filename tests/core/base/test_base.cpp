@@ -31,7 +31,8 @@ TEST(Format, Placeholders) {
 
 TEST(Check, PrintsBothOperands) {
   int n = 70, capacity = 64;
-  NR_EXPECT_THROW_MSG(NR_CHECK(n, <=, capacity), InternalError, "n <= capacity (n = 70, capacity = 64)");
+  NR_EXPECT_THROW_MSG(NR_CHECK(n, <=, capacity), InternalError,
+                      "n <= capacity (n = 70, capacity = 64)");
   EXPECT_NO_THROW(NR_CHECK(capacity, <, n));
   NR_EXPECT_THROW_MSG(NR_CHECK_MSG(n == 3, "n was {}", n), InternalError, "n was 70");
 }
@@ -77,9 +78,10 @@ TEST(Registry, CreatesByNameAndListsKnownOnError) {
   reg.add("quad", "four sides", [] { return std::make_unique<Quad>(); });
   EXPECT_EQ(reg.create("quad")->sides(), 4);
   EXPECT_EQ(reg.names(), (std::vector<std::string>{"quad", "triangle"}));
-  NR_EXPECT_THROW_MSG(reg.get("triangel", {"s.yaml", 2, 7}, "type"), ConfigError,
-                      "s.yaml:2:7: key 'type': unknown shape 'triangel' (did you mean 'triangle'?); "
-                      "known: quad, triangle");
+  NR_EXPECT_THROW_MSG(
+      reg.get("triangel", {"s.yaml", 2, 7}, "type"), ConfigError,
+      "s.yaml:2:7: key 'type': unknown shape 'triangel' (did you mean 'triangle'?); "
+      "known: quad, triangle");
   EXPECT_THROW(reg.add("quad", "again", [] { return std::make_unique<Quad>(); }), InternalError);
 }
 

@@ -38,10 +38,12 @@ TEST(Json, ErrorsNameLineAndColumn) {
   NR_EXPECT_THROW_MSG(Json::parse("{\n  \"a\": 1,\n  \"b\": tru\n}", "t.json"), InputError,
                       "t.json:3:8: invalid JSON: invalid literal");
   NR_EXPECT_THROW_MSG(Json::parse("[1, 2", "t.json"), InputError, "expected ',' or ']'");
-  NR_EXPECT_THROW_MSG(Json::parse("{\"a\": 1, \"a\": 2}", "t.json"), InputError, "duplicate key 'a'");
+  NR_EXPECT_THROW_MSG(Json::parse("{\"a\": 1, \"a\": 2}", "t.json"), InputError,
+                      "duplicate key 'a'");
   NR_EXPECT_THROW_MSG(Json::parse("1 2", "t.json"), InputError, "unexpected characters");
   Json j = Json::parse("{\n \"frames\": [\n  {\"m\": \"x\"}\n ]\n}", "f.json");
-  NR_EXPECT_THROW_MSG(j.at("frames").at(0).at("m").as_number(), InputError, "f.json:3:9: expected a number");
+  NR_EXPECT_THROW_MSG(j.at("frames").at(0).at("m").as_number(), InputError,
+                      "f.json:3:9: expected a number");
   NR_EXPECT_THROW_MSG(j.at("missing"), InputError, "f.json:1:1: missing key 'missing'");
 }
 

@@ -26,7 +26,8 @@ TEST(Camera, CentreRayAndFieldOfView) {
   Ray right = cam.generate_ray({200, 50});
   EXPECT_GT(right.d.x, 0);
   EXPECT_NEAR(cam.intrinsics().fov_y_deg(), 60.f, 1e-3f);
-  EXPECT_NEAR(cam.intrinsics().fov_x_deg(), degrees(2 * std::atan(2 * std::tan(radians(30)))), 1e-3f);
+  EXPECT_NEAR(cam.intrinsics().fov_x_deg(), degrees(2 * std::atan(2 * std::tan(radians(30)))),
+              1e-3f);
 }
 
 TEST(Camera, ProjectInvertsGenerateRay) {
@@ -90,7 +91,8 @@ TEST(Camera, ConventionConversionsRoundTrip) {
     EXPECT_NEAR(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w, 1.f, 1e-5f);
     Transform from_colmap = world_from_camera_from_colmap(q, t);
     for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) EXPECT_NEAR(from_colmap.matrix().m[r][c], gl.matrix().m[r][c], 1e-4f);
+      for (int c = 0; c < 4; ++c)
+        EXPECT_NEAR(from_colmap.matrix().m[r][c], gl.matrix().m[r][c], 1e-4f);
     // COLMAP's camera centre is -R^T t.
     expect_near(from_colmap.point({0, 0, 0}), eye, 1e-4f);
   }
@@ -121,7 +123,8 @@ TEST(PixelFilter, SamplesFollowTheFilter) {
       double mass = 0;
       const int kSub = 100;
       for (int s = 0; s < kSub; ++s) {
-        float x = -f.radius + (static_cast<float>(b) + (static_cast<float>(s) + 0.5f) / kSub) * 2 * f.radius / kBins;
+        float x = -f.radius + (static_cast<float>(b) + (static_cast<float>(s) + 0.5f) / kSub) * 2 *
+                                  f.radius / kBins;
         mass += f.pdf({x, 0}) / f.pdf({0, 0}) * (2 * f.radius / kBins / kSub);
       }
       // Normalize by the 1D integral of pdf(x,0)/pdf(0,0).
@@ -132,7 +135,8 @@ TEST(PixelFilter, SamplesFollowTheFilter) {
       }
       double expected = mass / total * kN;
       // 5 sigma of a binomial count: a false failure here has probability ~1e-5 over all bins.
-      EXPECT_NEAR(hist[static_cast<size_t>(b)], expected, 5 * std::sqrt(expected) + 1) << type << " bin " << b;
+      EXPECT_NEAR(hist[static_cast<size_t>(b)], expected, 5 * std::sqrt(expected) + 1)
+          << type << " bin " << b;
     }
   }
   Config bad = Config::parse("filter: tent\nfilter_radius: -1\n", "f.yaml", "");

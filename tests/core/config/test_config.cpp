@@ -7,7 +7,9 @@
 namespace nrlab {
 namespace {
 
-Config parse(const std::string& yaml) { return Config::parse(yaml, "test.yaml", "test"); }
+Config parse(const std::string& yaml) {
+  return Config::parse(yaml, "test.yaml", "test");
+}
 
 TEST(Config, TypedAccessWithDefaults) {
   Config c = parse("spp: 64\nscale: 2.5\nname: cornell\nrobust: true\nsize: [256, 128]\n");
@@ -27,17 +29,20 @@ TEST(Config, TypedAccessWithDefaults) {
 }
 
 TEST(Config, WrongTypesNameFileLineAndKey) {
-  Config c = parse("film:\n  width: abc\n  height: 1.5\n  gain: \"2\"\n  flag: yes\n  big: 99999999999\n");
+  Config c =
+      parse("film:\n  width: abc\n  height: 1.5\n  gain: \"2\"\n  flag: yes\n  big: 99999999999\n");
   Config film = c.child("film");
   NR_EXPECT_THROW_MSG(film.get<int>("width", 1), ConfigError,
                       "test.yaml:2:10: key 'film.width': expected an integer, found 'abc'");
   NR_EXPECT_THROW_MSG(film.get<int>("height", 1), ConfigError, "expected an integer, found '1.5'");
-  NR_EXPECT_THROW_MSG(film.get<float>("gain", 1), ConfigError, "expected a number, found the string \"2\"");
+  NR_EXPECT_THROW_MSG(film.get<float>("gain", 1), ConfigError,
+                      "expected a number, found the string \"2\"");
   NR_EXPECT_THROW_MSG(film.get<bool>("flag", false), ConfigError, "expected true or false");
   NR_EXPECT_THROW_MSG(film.get<int>("big", 1), ConfigError, "out of range");
   NR_EXPECT_THROW_MSG(parse("x: .nan").get<float>("x", 0), ConfigError, "NaN is not a valid value");
   EXPECT_TRUE(std::isinf(parse("x: inf").get<float>("x", 0)));
-  NR_EXPECT_THROW_MSG(film.require<int>("depth"), ConfigError, "key 'film.depth': required key is missing");
+  NR_EXPECT_THROW_MSG(film.require<int>("depth"), ConfigError,
+                      "key 'film.depth': required key is missing");
   NR_EXPECT_THROW_MSG((parse("v: [1, 2]").get<std::array<float, 3>>("v", {})), ConfigError,
                       "expected a list of 3 numbers");
 }
@@ -48,9 +53,10 @@ TEST(Config, UnusedKeysAreErrorsWithSuggestions) {
   s.get<int>("spp", 1);
   s.get<int>("seed", 0);
   c.get<std::string>("integrator", "");
-  NR_EXPECT_THROW_MSG(c.check_unused(), ConfigError,
-                      "test.yaml:3:3: key 'sampler.sede': unknown key, or not used by this component "
-                      "(did you mean 'seed'?)");
+  NR_EXPECT_THROW_MSG(
+      c.check_unused(), ConfigError,
+      "test.yaml:3:3: key 'sampler.sede': unknown key, or not used by this component "
+      "(did you mean 'seed'?)");
   // A whole unread sub-tree is reported at its key.
   Config d = parse("used: 1\nextra:\n  a: 1\n");
   d.get<int>("used", 0);
@@ -72,18 +78,21 @@ TEST(Config, MalformedYamlAndDuplicates) {
                       "test.yaml:3:1: key 'a': duplicate key (first defined at line 1)");
   NR_EXPECT_THROW_MSG(parse("- 1\n- 2\n"), ConfigError, "expected a map of keys at the top level");
   EXPECT_NO_THROW(parse(""));
-  NR_EXPECT_THROW_MSG(Config::load("/nonexistent/x.yaml", "t"), ConfigError, "config file not found");
+  NR_EXPECT_THROW_MSG(Config::load("/nonexistent/x.yaml", "t"), ConfigError,
+                      "config file not found");
 }
 
 TEST(Config, ChoicesSuggest) {
   Config c = parse("filter: gausian\n");
-  NR_EXPECT_THROW_MSG(c.get_choice("filter", "box", {"box", "gaussian", "tent"}), ConfigError,
-                      "unknown value 'gausian' (did you mean 'gaussian'?); expected one of: box, gaussian, tent");
+  NR_EXPECT_THROW_MSG(
+      c.get_choice("filter", "box", {"box", "gaussian", "tent"}), ConfigError,
+      "unknown value 'gausian' (did you mean 'gaussian'?); expected one of: box, gaussian, tent");
 }
 
 TEST(Config, ParentInheritanceWithRelativePaths) {
   testing::ScratchDir dir;
-  dir.write("base/base.yaml", "film:\n  width: 64\n  height: 64\nsampler:\n  spp: 4\nmesh: bunny.obj\n");
+  dir.write("base/base.yaml",
+            "film:\n  width: 64\n  height: 64\nsampler:\n  spp: 4\nmesh: bunny.obj\n");
   dir.write("exp/child.yaml", "parent: ../base/base.yaml\nfilm:\n  width: 128\nname: child\n");
   Config c = Config::load(dir / "exp/child.yaml", "test");
   Config film = c.child("film");
@@ -105,12 +114,14 @@ TEST(Config, ParentErrors) {
   dir.write("b.yaml", "parent: a.yaml\n");
   NR_EXPECT_THROW_MSG(Config::load(dir / "a.yaml", "t"), ConfigError, "'parent' chain loops back");
   dir.write("c.yaml", "x: 1\nparent: missing.yaml\n");
-  NR_EXPECT_THROW_MSG(Config::load(dir / "c.yaml", "t"), ConfigError, "c.yaml:2:9: key 'parent': parent config");
+  NR_EXPECT_THROW_MSG(Config::load(dir / "c.yaml", "t"), ConfigError,
+                      "c.yaml:2:9: key 'parent': parent config");
 }
 
 TEST(Config, CommandLineOverrides) {
   Config c = parse("sampler:\n  spp: 4\nobjects:\n  - radius: 1\n  - radius: 2\n");
-  c.apply_overrides({"sampler.spp=64", "film.size=[32, 16]", "objects.1.radius=5", "scene=builtin:cornell_box"});
+  c.apply_overrides(
+      {"sampler.spp=64", "film.size=[32, 16]", "objects.1.radius=5", "scene=builtin:cornell_box"});
   EXPECT_EQ(c.child("sampler").get<int>("spp", 0), 64);
   EXPECT_EQ((c.child("film").get<std::array<int, 2>>("size", {})), (std::array<int, 2>{32, 16}));
   auto objects = c.sequence("objects");
@@ -122,16 +133,19 @@ TEST(Config, CommandLineOverrides) {
   // Type errors in overrides name the override.
   Config d = parse("sampler:\n  spp: 4\n");
   d.apply_override("sampler.spp=many");
-  NR_EXPECT_THROW_MSG(d.child("sampler").get<int>("spp", 1), ConfigError,
-                      "command-line override 'sampler.spp=many': key 'sampler.spp': expected an integer");
+  NR_EXPECT_THROW_MSG(
+      d.child("sampler").get<int>("spp", 1), ConfigError,
+      "command-line override 'sampler.spp=many': key 'sampler.spp': expected an integer");
   // A misspelled override is an unused key with a suggestion.
   Config e = parse("sampler:\n  spp: 4\n");
   e.apply_override("sampler.sppp=8");
   e.child("sampler").get<int>("spp", 1);
   NR_EXPECT_THROW_MSG(e.check_unused(), ConfigError, "did you mean 'spp'?");
   // Structural errors.
-  NR_EXPECT_THROW_MSG(e.apply_override("sampler.spp.x=1"), ConfigError, "'sampler.spp' is a scalar, not a map");
-  NR_EXPECT_THROW_MSG(parse("o: [1]").apply_override("o.3=1"), ConfigError, "'3' is not a valid index");
+  NR_EXPECT_THROW_MSG(e.apply_override("sampler.spp.x=1"), ConfigError,
+                      "'sampler.spp' is a scalar, not a map");
+  NR_EXPECT_THROW_MSG(parse("o: [1]").apply_override("o.3=1"), ConfigError,
+                      "'3' is not a valid index");
   NR_EXPECT_THROW_MSG(e.apply_override("novalue"), ConfigError, "expected key=value");
   NR_EXPECT_THROW_MSG(e.apply_override("parent=x.yaml"), ConfigError, "cannot be overridden");
 }

@@ -5,8 +5,8 @@
 //
 // In the README, a "## " heading containing "(schema `NAME`)" (or several names: "(schema
 // `scene` and `render`)") starts the documentation of those schemas, including its "### "
-// subsections; keys are the first backticked cell of table rows. A documented key ending in `*` matches every key
-// that starts with it (e.g. `objects[].material.*` for inline materials).
+// subsections; keys are the first backticked cell of table rows. A documented key ending in `*`
+// matches every key that starts with it (e.g. `objects[].material.*` for inline materials).
 // nrlab-test-labels: integration
 #include <fstream>
 #include <regex>
@@ -38,7 +38,8 @@ std::map<std::string, std::set<std::string>> documented_keys() {
       size_t open = line.find("(schema");
       if (open != std::string::npos) {
         std::string inside = line.substr(open, line.find(')', open) - open);
-        for (auto it = std::sregex_iterator(inside.begin(), inside.end(), name); it != std::sregex_iterator(); ++it)
+        for (auto it = std::sregex_iterator(inside.begin(), inside.end(), name);
+             it != std::sregex_iterator(); ++it)
           schemas.push_back((*it)[1]);
       }
     } else if (std::regex_search(line, m, row)) {
@@ -101,7 +102,8 @@ void exercise_scene_readers(const testing::ScratchDir& dir) {
   yaml +=
       "  - {type: polygon, material: m_diffuse, vertices: [[0,0,0],[1,0,0],[0,1,0]]}\n"
       "  - {type: instance, of: o_box, transform: [{translate: [1, 0, 0]}]}\n"
-      "  - {type: box, material: {type: diffuse}, transform: {matrix: [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1],"
+      "  - {type: box, material: {type: diffuse}, transform: {matrix: [1,0,0,0, 0,1,0,0, 0,0,1,0, "
+      "0,0,0,1],"
       " scale: 1, rotate: {axis: [0,1,0], degrees: 1}, translate: [0,0,0]}}\n"
       "lights:\n"
       "  - {type: point, position: [0, 1, 0], power: 1}\n"
@@ -112,10 +114,11 @@ void exercise_scene_readers(const testing::ScratchDir& dir) {
       "environment: {type: constant}\n"
       "camera: {type: orthographic}\n";
   load_scene(Config::parse(yaml, "<docs test>", "scene"), "<docs test>");
-  load_scene(Config::parse("camera: {matrix: [1,0,0,0, 0,1,0,0, 0,0,1,5, 0,0,0,1], convention: opencv}\n"
-                           "materials: [{name: m}]\nobjects: [{type: box, material: m}]\n",
-                           "<docs test>", "scene"),
-             "<docs test>");
+  load_scene(
+      Config::parse("camera: {matrix: [1,0,0,0, 0,1,0,0, 0,0,1,5, 0,0,0,1], convention: opencv}\n"
+                    "materials: [{name: m}]\nobjects: [{type: box, material: m}]\n",
+                    "<docs test>", "scene"),
+      "<docs test>");
 }
 
 TEST(ConfigDocs, EveryKeyTheCodeReadsIsDocumented) {
@@ -153,10 +156,12 @@ TEST(ConfigDocs, EveryKeyTheCodeReadsIsDocumented) {
   for (const auto& [key, info] : config_keys_read()) {
     size_t colon = key.find(':');
     std::string schema = key.substr(0, colon), path = key.substr(colon + 1);
-    if (schema == "test" || schema.find("test") != std::string::npos) continue;  // unit-test schemas
+    if (schema == "test" || schema.find("test") != std::string::npos)
+      continue;  // unit-test schemas
     if (!is_documented(docs[schema], path)) {
-      ADD_FAILURE() << "configs/README.md does not document `" << path << "` (schema `" << schema << "`, type "
-                    << info.type << ", default " << (info.default_value.empty() ? "none" : info.default_value) << ")";
+      ADD_FAILURE() << "configs/README.md does not document `" << path << "` (schema `" << schema
+                    << "`, type " << info.type << ", default "
+                    << (info.default_value.empty() ? "none" : info.default_value) << ")";
       ++undocumented;
     }
   }

@@ -46,11 +46,13 @@ TEST(Matrix, InverseAndProducts) {
   Matrix3 r = Matrix3::from_columns({0, 1, 0}, {-1, 0, 0}, {0, 0, 1});
   EXPECT_FLOAT_EQ(r.determinant(), 1.f);
   expect_near(r * Vec3f(1, 0, 0), Vec3f(0, 1, 0), 1e-7f);
-  EXPECT_EQ(Matrix4::from_columns({1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16}).m[0][1], 5.f);
+  EXPECT_EQ(Matrix4::from_columns({1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16}).m[0][1],
+            5.f);
 }
 
 TEST(Transform, PointsVectorsNormals) {
-  Transform t = Transform::translate({1, 2, 3}) * Transform::rotate(90, {0, 0, 1}) * Transform::scale({2, 1, 1});
+  Transform t = Transform::translate({1, 2, 3}) * Transform::rotate(90, {0, 0, 1}) *
+                Transform::scale({2, 1, 1});
   expect_near(t.point({1, 0, 0}), Vec3f(1, 4, 3), 1e-6f);
   expect_near(t.vector({1, 0, 0}), Vec3f(0, 2, 0), 1e-6f);
   expect_near(t.inverse().point(t.point({0.3f, -2, 5})), Vec3f(0.3f, -2, 5), 1e-5f);
@@ -60,8 +62,9 @@ TEST(Transform, PointsVectorsNormals) {
   EXPECT_NEAR(dot(s.vector(tangent), s.normal(n)), 0.f, 1e-5f);
   EXPECT_TRUE(Transform::scale({-1, 1, 1}).swaps_handedness());
   EXPECT_FALSE(t.swaps_handedness());
-  expect_near(Transform::from_quaternion({0, 0, std::sin(kPi / 4), std::cos(kPi / 4)}).vector({1, 0, 0}),
-              Vec3f(0, 1, 0), 1e-6f);
+  expect_near(
+      Transform::from_quaternion({0, 0, std::sin(kPi / 4), std::cos(kPi / 4)}).vector({1, 0, 0}),
+      Vec3f(0, 1, 0), 1e-6f);
   EXPECT_THROW(Transform::scale({0, 1, 1}), InputError);
 }
 

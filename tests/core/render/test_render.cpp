@@ -64,7 +64,9 @@ Fixture make_fixture(const std::string& spec, Vec2i res) {
   return f;
 }
 
-Config yaml(const std::string& text) { return Config::parse(text, "<test>", ""); }
+Config yaml(const std::string& text) {
+  return Config::parse(text, "<test>", "");
+}
 
 TEST(Renderer, BitIdenticalForAnyThreadCount) {
   set_log_level(LogLevel::Warn);
@@ -82,8 +84,10 @@ TEST(Renderer, BitIdenticalForAnyThreadCount) {
       set_num_threads(threads);
       o.tile_size = threads == 3 ? 7 : 16;  // tile size does not matter either
       Image img = render(ctx, *integrator, *sampler, filter, o).film.mean();
-      if (first.empty()) first = img.values();
-      else EXPECT_EQ(img.values(), first) << type << " with " << threads << " threads";
+      if (first.empty())
+        first = img.values();
+      else
+        EXPECT_EQ(img.values(), first) << type << " with " << threads << " threads";
     }
   }
   set_num_threads(0);
@@ -104,7 +108,8 @@ TEST(Renderer, TimeBudgetStopsAfterAPass) {
   EXPECT_LT(r.spp_done, 100000);
   // Every pixel has exactly spp_done samples: passes are never cut short.
   for (int y = 0; y < 16; ++y)
-    for (int x = 0; x < 16; ++x) ASSERT_EQ(r.film.sample_count(x, y), static_cast<uint32_t>(r.spp_done));
+    for (int x = 0; x < 16; ++x)
+      ASSERT_EQ(r.film.sample_count(x, y), static_cast<uint32_t>(r.spp_done));
 }
 
 TEST(AmbientOcclusion, MatchesTheAnalyticDiskOccluder) {
@@ -118,7 +123,8 @@ TEST(AmbientOcclusion, MatchesTheAnalyticDiskOccluder) {
       "materials: [{{name: m}}]\n"
       "objects:\n"
       "  - {{type: quad, size: [100, 100], material: m}}\n"
-      "  - {{type: disk, center: [0, {}, 0], normal: [0, -1, 0], radius: {}, segments: 4096, material: m}}\n"
+      "  - {{type: disk, center: [0, {}, 0], normal: [0, -1, 0], radius: {}, segments: 4096, "
+      "material: m}}\n"
       "camera: {{position: [0, 0.5, 0], look_at: [0, 0, 0], up: [0, 0, -1], fov: 0.2}}\n",
       h, R);
   testing::ScratchDir dir;
@@ -146,11 +152,13 @@ TEST(AmbientOcclusion, MatchesTheAnalyticDiskOccluder) {
 TEST(AmbientOcclusion, ClosedRoomIsFullyOccludedAndOpenPlaneIsNot) {
   testing::ScratchDir dir;
   auto closed = dir.write("closed.yaml",
-                          "materials: [{name: m}]\nobjects: [{type: box, size: [2, 2, 2], flip_normals: true, material: m}]\n"
+                          "materials: [{name: m}]\nobjects: [{type: box, size: [2, 2, 2], "
+                          "flip_normals: true, material: m}]\n"
                           "camera: {position: [0, 0, 0.5], look_at: [0, 0, -1]}\n");
-  auto open = dir.write("open.yaml",
-                        "materials: [{name: m}]\nobjects: [{type: quad, size: [10, 10], material: m}]\n"
-                        "camera: {position: [0, 3, 0.1], look_at: [0, 0, 0]}\n");
+  auto open =
+      dir.write("open.yaml",
+                "materials: [{name: m}]\nobjects: [{type: quad, size: [10, 10], material: m}]\n"
+                "camera: {position: [0, 3, 0.1], look_at: [0, 0, 0]}\n");
   for (auto [path, value] : {std::pair{closed, 0.f}, std::pair{open, 1.f}}) {
     Fixture f = make_fixture(path.string(), {8, 8});
     RenderContext ctx{f.scene, *f.accel, *f.camera};

@@ -40,7 +40,10 @@ environment: {type: image, file: ../sky.hdr, scale: 0.5, rotation: 90}
   // The instance places the file's mesh again, relative to the new transform.
   EXPECT_EQ(s.instances[1].mesh, s.instances[0].mesh);
   EXPECT_EQ(s.instances[1].world_from_object.point({0, 0, 0}), Vec3f(5, 0, 0));
-  EXPECT_EQ(s.materials[static_cast<size_t>(s.meshes[static_cast<size_t>(s.instances[2].mesh)].material)].name, "m");
+  EXPECT_EQ(
+      s.materials[static_cast<size_t>(s.meshes[static_cast<size_t>(s.instances[2].mesh)].material)]
+          .name,
+      "m");
   ASSERT_EQ(s.textures.size(), 2u);
   // sRGB decode of the PNG's stored value for linear 0.5, versus the raw stored value.
   EXPECT_NEAR(s.textures[0].image->at(0, 0, 0), 0.5f, 5e-3f);  // 8-bit sRGB step near 0.5
@@ -79,9 +82,11 @@ TEST(SceneFiles, MissingAndBadFilesNameThemselves) {
       EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what();
     }
   }
-  NR_EXPECT_THROW_MSG(load_scene((dir / "scene.fbx").string()), InputError, "scene.fbx: scene file not found");
+  NR_EXPECT_THROW_MSG(load_scene((dir / "scene.fbx").string()), InputError,
+                      "scene.fbx: scene file not found");
   dir.write("scene.fbx", "x");
-  NR_EXPECT_THROW_MSG(load_scene((dir / "scene.fbx").string()), InputError, "unsupported scene format");
+  NR_EXPECT_THROW_MSG(load_scene((dir / "scene.fbx").string()), InputError,
+                      "unsupported scene format");
 }
 
 }  // namespace

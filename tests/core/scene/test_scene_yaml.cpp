@@ -12,7 +12,9 @@ namespace {
 // Vertices are compared by position, so seam duplicates count as the same vertex.
 bool is_closed_and_oriented(const Mesh& m) {
   std::map<std::pair<std::array<float, 3>, std::array<float, 3>>, int> edges;
-  auto key = [&](uint32_t i) { return std::array<float, 3>{m.positions[i].x, m.positions[i].y, m.positions[i].z}; };
+  auto key = [&](uint32_t i) {
+    return std::array<float, 3>{m.positions[i].x, m.positions[i].y, m.positions[i].z};
+  };
   for (const auto& t : m.triangles) {
     uint32_t v[3] = {t.x, t.y, t.z};
     for (int e = 0; e < 3; ++e) edges[{key(v[e]), key(v[(e + 1) % 3])}]++;
@@ -49,10 +51,12 @@ TEST(Primitives, ClosedShapesAreWatertightAndOutward) {
     // The box's faces do not share vertices, but their corner positions coincide exactly.
     EXPECT_TRUE(is_closed_and_oriented(c.mesh)) << c.name;
     EXPECT_NEAR(signed_volume(c.mesh), c.volume, 0.01 * c.volume) << c.name;
-    for (size_t i = 0; i < c.mesh.triangle_count(); ++i) EXPECT_GT(c.mesh.triangle_area(i), 0) << c.name;
+    for (size_t i = 0; i < c.mesh.triangle_count(); ++i)
+      EXPECT_GT(c.mesh.triangle_area(i), 0) << c.name;
     // Shading normals agree with the winding.
     for (const auto& t : c.mesh.triangles) {
-      Vec3f ng = cross(c.mesh.positions[t.y] - c.mesh.positions[t.x], c.mesh.positions[t.z] - c.mesh.positions[t.x]);
+      Vec3f ng = cross(c.mesh.positions[t.y] - c.mesh.positions[t.x],
+                       c.mesh.positions[t.z] - c.mesh.positions[t.x]);
       EXPECT_GT(dot(ng, c.mesh.normals[t.x]), 0) << c.name;
     }
   }
@@ -69,7 +73,8 @@ TEST(Primitives, OpenShapesFaceTheirNormal) {
   for (const Mesh* m : {&q, &d, &p}) {
     Vec3f n = m->normals[0];
     for (const auto& t : m->triangles) {
-      Vec3f ng = cross(m->positions[t.y] - m->positions[t.x], m->positions[t.z] - m->positions[t.x]);
+      Vec3f ng =
+          cross(m->positions[t.y] - m->positions[t.x], m->positions[t.z] - m->positions[t.x]);
       EXPECT_GT(dot(ng, n), 0);
     }
   }
@@ -78,14 +83,15 @@ TEST(Primitives, OpenShapesFaceTheirNormal) {
   Mesh mirrored = make_quad({0, 0, 0}, {0, 1, 0}, {1, 1});
   transform_mesh(mirrored, Transform::scale({-1, 1, 1}));
   const auto& t = mirrored.triangles[0];
-  Vec3f ng = cross(mirrored.positions[t.y] - mirrored.positions[t.x], mirrored.positions[t.z] - mirrored.positions[t.x]);
+  Vec3f ng = cross(mirrored.positions[t.y] - mirrored.positions[t.x],
+                   mirrored.positions[t.z] - mirrored.positions[t.x]);
   EXPECT_GT(dot(ng, mirrored.normals[0]), 0);
 }
 
 TEST(SceneYaml, EveryBuiltinSceneLoads) {
   auto names = builtin_scene_names();
-  for (const char* expected :
-       {"benchmark_object", "cornell_box", "glass_caustics", "glossy_metal", "thin_wall_leak", "white_furnace"})
+  for (const char* expected : {"benchmark_object", "cornell_box", "glass_caustics", "glossy_metal",
+                               "thin_wall_leak", "white_furnace"})
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
   for (const auto& name : names) {
     Scene s = load_scene("builtin:" + name);
@@ -163,21 +169,25 @@ TEST(SceneYaml, ErrorsNameFileLineAndKey) {
       {"objects:\n  - {type: sphere, radius: 1, material: nope}\nmaterials:\n  - {name: red}\n",
        "s.yaml:2:41: key 'objects.0.material': unknown material 'nope'"},
       {"materials:\n  - {name: red}\nobjects:\n  - {type: sphere, raduis: 2, material: red}\n",
-       "key 'objects.0.raduis': unknown key, or not used by this component (did you mean 'radius'?)"},
+       "key 'objects.0.raduis': unknown key, or not used by this component (did you mean "
+       "'radius'?)"},
       {"materials:\n  - {name: red}\nobjects:\n  - {type: sphear, material: red}\n",
        "unknown value 'sphear' (did you mean 'sphere'?)"},
       {"materials:\n  - {name: red}\nobjects:\n  - {type: sphere, radius: -1, material: red}\n",
        "key 'objects.0.radius': must be positive"},
       {"materials:\n  - {name: red, base_color: [1, 2]}\n", "expected a list of 3 numbers"},
-      {"materials:\n  - {name: red, type: diffuse, roughness: 0.5}\n", "key 'materials.0.roughness'"},
+      {"materials:\n  - {name: red, type: diffuse, roughness: 0.5}\n",
+       "key 'materials.0.roughness'"},
       {"materials:\n  - {name: red}\n", "the scene is empty"},
       {"objects: 3\n", "expected a list"},
       {"materials:\n  - {name: red}\n  - {name: red}\n", "material 'red' is defined twice"},
-      {"materials:\n  - {name: red}\nobjects:\n  - {type: box, material: red, transform: {scale: 0}}\n",
+      {"materials:\n  - {name: red}\nobjects:\n  - {type: box, material: red, transform: {scale: "
+       "0}}\n",
        "scale must be finite and non-zero"},
       {"lights:\n  - {type: point}\n", "key 'lights.0.position': required key is missing"},
       {"camera: {position: [0, 0, 0], look_at: [0, 0, 0]}\n", "key 'camera.look_at'"},
-      {"materials: [{name: m}]\nobjects:\n  - {type: polygon, material: m, vertices: [[0,0,0],[1,0,0],[2,0,0]]}\n",
+      {"materials: [{name: m}]\nobjects:\n  - {type: polygon, material: m, vertices: "
+       "[[0,0,0],[1,0,0],[2,0,0]]}\n",
        "collinear"},
       {"materials: [{name: m, base_color: [.nan, 0, 0]}]\n", "NaN is not a valid value"},
       {"objects: [\n", "malformed YAML"},
@@ -188,11 +198,13 @@ TEST(SceneYaml, ErrorsNameFileLineAndKey) {
       load_scene(path.string());
       ADD_FAILURE() << "no error for:\n" << c.yaml;
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what() << "\nexpected: " << c.message;
+      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos)
+          << e.what() << "\nexpected: " << c.message;
       EXPECT_NE(std::string(e.what()).find("s.yaml"), std::string::npos) << e.what();
     }
   }
-  NR_EXPECT_THROW_MSG(load_scene((dir / "missing.yaml").string()), ConfigError, "config file not found");
+  NR_EXPECT_THROW_MSG(load_scene((dir / "missing.yaml").string()), ConfigError,
+                      "config file not found");
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <vector>
 
@@ -198,26 +199,46 @@ Chi2Result chi2_test_directions(const DirectionSampler& sample, const DirectionP
     observed[static_cast<size_t>(it) * static_cast<size_t>(np) + static_cast<size_t>(ip)] += 1;
   }
 
-  // Expected counts: the pdf times sin(theta) integrated over each cell by the midpoint rule.
-  std::vector<double> expected(observed.size(), 0.0);
-  const double dt = kPiD / (nt * q), dp = 2 * kPiD / (np * q);
-  for (int it = 0; it < nt; ++it) {
-    for (int ip = 0; ip < np; ++ip) {
-      double sum = 0;
-      for (int a = 0; a < q; ++a) {
-        double theta = (it * q + a + 0.5) * dt;
-        double sin_t = std::sin(theta), cos_t = std::cos(theta);
-        for (int b = 0; b < q; ++b) {
-          double phi = (ip * q + b + 0.5) * dp;
-          Vec3f w(static_cast<float>(sin_t * std::cos(phi)),
-                  static_cast<float>(sin_t * std::sin(phi)), static_cast<float>(cos_t));
-          sum += pdf(w) * sin_t;
-        }
+  // Expected counts: the pdf times sin(theta) integrated over each cell by the midpoint rule,
+  // refined where it is not accurate enough when options.adaptive_tolerance > 0.
+  const double n_samples = static_cast<double>(options.sample_count);
+  // Midpoint rule with k x k sub-cells over [t0, t0 + ht] x [p0, p0 + hp], in expected counts.
+  auto midpoint = [&](double t0, double ht, double p0, double hp, int k) {
+    const double dt = ht / k, dp = hp / k;
+    double sum = 0;
+    for (int a = 0; a < k; ++a) {
+      const double theta = t0 + (a + 0.5) * dt;
+      const double sin_t = std::sin(theta), cos_t = std::cos(theta);
+      for (int b = 0; b < k; ++b) {
+        const double phi = p0 + (b + 0.5) * dp;
+        Vec3f w(static_cast<float>(sin_t * std::cos(phi)),
+                static_cast<float>(sin_t * std::sin(phi)), static_cast<float>(cos_t));
+        sum += pdf(w) * sin_t;
       }
-      expected[static_cast<size_t>(it) * static_cast<size_t>(np) + static_cast<size_t>(ip)] =
-          sum * dt * dp * static_cast<double>(options.sample_count);
     }
-  }
+    return sum * dt * dp * n_samples;
+  };
+  // Recursive refinement: accept the finer rule once it agrees with the coarser one to a
+  // fraction of the Poisson noise sqrt(count) (at least of one count's).
+  std::function<double(double, double, double, double, int)> cell_count =
+      [&](double t0, double ht, double p0, double hp, int depth) {
+        const double fine = midpoint(t0, ht, p0, hp, q);
+        if (options.adaptive_tolerance <= 0) return fine;
+        const double coarse = midpoint(t0, ht, p0, hp, std::max(1, q / 2));
+        const double tolerance = options.adaptive_tolerance * std::sqrt(std::max(fine, 1.0));
+        if (depth >= options.max_refinement || std::abs(fine - coarse) <= tolerance) return fine;
+        const double t_half = ht / 2, p_half = hp / 2;
+        return cell_count(t0, t_half, p0, p_half, depth + 1) +
+               cell_count(t0 + t_half, t_half, p0, p_half, depth + 1) +
+               cell_count(t0, t_half, p0 + p_half, p_half, depth + 1) +
+               cell_count(t0 + t_half, t_half, p0 + p_half, p_half, depth + 1);
+      };
+  std::vector<double> expected(observed.size(), 0.0);
+  const double bt = kPiD / nt, bp = 2 * kPiD / np;
+  for (int it = 0; it < nt; ++it)
+    for (int ip = 0; ip < np; ++ip)
+      expected[static_cast<size_t>(it) * static_cast<size_t>(np) + static_cast<size_t>(ip)] =
+          cell_count(it * bt, bt, ip * bp, bp, 0);
   return finish(observed, expected, failed, invalid, first_invalid, options);
 }
 

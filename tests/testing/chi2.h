@@ -33,6 +33,14 @@ struct Chi2Options {
   double zero_cell_tolerance = 1e-5;
   double significance = 0.01;
   int test_count = 1;  ///< tests sharing the significance level (Sidak correction)
+  /// Directions only: refine the quadrature of a cell (2 x 2 split, recursively, at most
+  /// max_refinement times) while its midpoint rules with quadrature / 2 and quadrature
+  /// sub-cells disagree by more than adaptive_tolerance x sqrt(expected count), i.e. a fraction
+  /// of the count's Poisson noise. For pdfs with features far narrower than a bin (BSDF lobes
+  /// at grazing incidence, refraction lobes) whose fixed-grid quadrature is biased by more than
+  /// the noise. 0 turns refinement off (the default).
+  double adaptive_tolerance = 0;
+  int max_refinement = 6;
 };
 
 struct Chi2Result {

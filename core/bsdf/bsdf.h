@@ -8,11 +8,25 @@
 // such that f * |cos(wi)| / pdf is the path throughput factor (pdf is the probability of
 // choosing that lobe, for MIS and Russian roulette bookkeeping).
 //
+// Conventions every BxDF follows (each in its own header, core/bsdf/<name>.h):
+//  - The cosine is |wi . n_shading| (|wi.z| locally).
+//  - The outside of a transmissive surface is the side +z points to; reflection-only BxDFs
+//    are two-sided (wo below the surface reflects below it, as seen from that side).
+//  - For a non-delta sample, f and pdf are exactly eval(wo, wi) and pdf(wo, wi) at the
+//    sampled wi (mixtures: the sum of all non-delta lobes and the mixture density). A sample
+//    that leaves on an impossible side is dropped (nullopt), so pdf() integrates to the
+//    probability that sample() returns a non-delta direction.
+//  - wo on the horizon (wo.z == 0) gives 0 and nullopt. Values are finite and non-negative.
+//
 // The BSDF (world space) wraps a BxDF with its shading frame and the geometric normal. It
 // prevents light leaks and negative contributions from shading normals: whether a pair of
 // directions is reflection or transmission is decided by the GEOMETRIC normal, and directions
 // that would cross the geometric surface in a reflection (or not cross it in a transmission)
-// give zero.
+// give zero. Precisely: f, pdf and sample() are zero (nullopt) unless wo and wi lie on the
+// same side of both the geometric and the shading plane (a reflection for both), or on
+// opposite sides of both (a transmission for both). This loses the light of the thin wedges
+// where the two planes disagree, and never adds any. Importance transport does not apply
+// Veach's shading-normal correction (the path tracer traces radiance only).
 #pragma once
 
 #include <cstdint>
@@ -20,121 +34,67 @@
 #include <string>
 #include <variant>
 
+#include "core/bsdf/blinn_phong.h"
+#include "core/bsdf/bxdf_common.h"
+#include "core/bsdf/conductor.h"
+#include "core/bsdf/dielectric.h"
+#include "core/bsdf/diffuse.h"
+#include "core/bsdf/fresnel.h"
+#include "core/bsdf/microfacet.h"
+#include "core/bsdf/mirror.h"
+#include "core/bsdf/pbr.h"
+#include "core/bsdf/phong.h"
 #include "core/math/frame.h"
 #include "core/math/vector.h"
 
 namespace nrlab {
 
 struct Scene;
+struct Material;
 struct SurfaceInteraction;
-
-/// Lobe kinds, combinable.
-enum BxdfFlags : uint32_t {
-  kBxdfNone = 0,
-  kBxdfReflection = 1 << 0,
-  kBxdfTransmission = 1 << 1,
-  kBxdfDiffuse = 1 << 2,
-  kBxdfGlossy = 1 << 3,
-  kBxdfSpecular = 1 << 4,  ///< a Dirac delta lobe
-};
-
-/// Radiance: paths traced from the camera (the only mode the path tracer uses). Importance:
-/// paths traced from lights; refraction then lacks the 1/eta^2 radiance scaling.
-enum class TransportMode { Radiance, Importance };
-
-struct BsdfSample {
-  Rgb f{0.f};        ///< BSDF value (for a specular lobe: its weight, see the file comment)
-  Vec3f wi;          ///< sampled direction (local frame for BxDFs, world frame for Bsdf)
-  float pdf = 0.f;   ///< solid-angle density, or the lobe probability for specular lobes
-  uint32_t flags = kBxdfNone;  ///< the lobe that was sampled
-  float eta = 1.f;   ///< relative IOR crossed by a transmission (1 for reflection)
-  bool specular() const { return (flags & kBxdfSpecular) != 0; }
-  bool transmission() const { return (flags & kBxdfTransmission) != 0; }
-};
-
-/// Trowbridge-Reitz (GGX) microfacet distribution with separate x/y roughness, height-correlated
-/// Smith masking-shadowing and visible-normal sampling (Heitz 2018).
-class TrowbridgeReitz {
- public:
-  /// From perceptual roughness r in [0, 1]: alpha = r^2 (glTF, Disney).
-  static TrowbridgeReitz from_roughness(float roughness);
-  TrowbridgeReitz(float alpha_x, float alpha_y) : m_alpha_x(alpha_x), m_alpha_y(alpha_y) {}
-
-  /// True when alpha is so small that the surface is treated as a perfect specular one.
-  bool effectively_smooth() const;
-  float d(const Vec3f& wm) const;
-  float lambda(const Vec3f& w) const;
-  float g1(const Vec3f& w) const { return 1.f / (1.f + lambda(w)); }
-  /// Height-correlated masking-shadowing G(wo, wi).
-  float g(const Vec3f& wo, const Vec3f& wi) const { return 1.f / (1.f + lambda(wo) + lambda(wi)); }
-  /// Density of visible normals for direction w: G1(w) / cos(w) * D(wm) * |w . wm|.
-  float d(const Vec3f& w, const Vec3f& wm) const;
-  float pdf(const Vec3f& w, const Vec3f& wm) const { return d(w, wm); }
-  /// A visible normal for direction w (w.z may be negative: the lower hemisphere is mirrored).
-  Vec3f sample_wm(const Vec3f& w, const Vec2f& u) const;
-  float alpha_x() const { return m_alpha_x; }
-  float alpha_y() const { return m_alpha_y; }
-
- private:
-  float m_alpha_x, m_alpha_y;
-};
-
-// --- Fresnel --------------------------------------------------------------------------------------
-
-/// Unpolarized Fresnel reflectance of a dielectric interface for cos of the incident angle
-/// (negative: arriving from inside) and relative IOR eta = n_inside / n_outside. 1 at total
-/// internal reflection.
-float fresnel_dielectric(float cos_theta_i, float eta);
-/// Fresnel reflectance of a conductor with complex IOR eta + i k, per channel.
-Rgb fresnel_conductor(float cos_theta_i, const Rgb& eta, const Rgb& k);
-/// Schlick's approximation F0 + (1 - F0)(1 - cos)^5.
-Rgb fresnel_schlick(float cos_theta_i, const Rgb& f0);
-
-// --- BxDFs ----------------------------------------------------------------------------------------
-// Each has: Rgb eval(wo, wi, mode) const; float pdf(wo, wi, mode) const;
-// std::optional<BsdfSample> sample(wo, float uc, Vec2f u, mode) const; uint32_t flags() const;
-// std::string to_string() const.
-
-/// Lambertian reflection R / pi.
-struct DiffuseBxdf;
-/// Energy-normalized modified Phong (Lafortune and Willems 1994): kd / pi + ks (n + 2) / (2 pi)
-/// cos^n(alpha) with alpha between wi and the mirror direction of wo; sampled by choosing the
-/// diffuse or specular lobe in proportion to their albedos.
-struct PhongBxdf;
-/// Energy-normalized Blinn-Phong: kd / pi + ks (n + 8) / (8 pi) cos^n(theta_h) (Akenine-Moller
-/// et al.), sampled as Phong but around the half vector.
-struct BlinnPhongBxdf;
-/// Rough conductor (GGX, visible-normal sampling), Fresnel from eta/k or Schlick's F0;
-/// perfectly specular when the roughness is 0.
-struct ConductorBxdf;
-/// Smooth or rough dielectric: reflection and refraction weighted by Fresnel, total internal
-/// reflection; thin-walled variant for glTF transmission without volume.
-struct DielectricBxdf;
-/// Perfect mirror tinted by R.
-struct MirrorBxdf;
-/// glTF 2.0 metallic-roughness: a diffuse base and a GGX specular layer with Schlick Fresnel
-/// (F0 = lerp(0.04, base_color, metallic)), plus a transmission lobe weighted by
-/// `transmission` (KHR_materials_transmission) through a rough dielectric of `ior`.
-struct PbrBxdf;
 
 // --- The BSDF at a surface point ---------------------------------------------------------------
 
 /// Every BxDF type (one per MaterialType).
-using Bxdf = std::variant<DiffuseBxdf, PhongBxdf, BlinnPhongBxdf, ConductorBxdf, DielectricBxdf, MirrorBxdf,
-                          PbrBxdf>;
+using Bxdf = std::variant<DiffuseBxdf, PhongBxdf, BlinnPhongBxdf, ConductorBxdf, DielectricBxdf,
+                          MirrorBxdf, PbrBxdf>;
+
+/// The BxDF of `material` with its textures (base colour, roughness, metallic, transmission)
+/// looked up in `scene` at `uv`. Texture values are data: out-of-range texels are clamped to
+/// the parameter's domain (colours >= 0, roughness, metallic and transmission in [0, 1]) so
+/// that they cannot produce negative or NaN lobes; NaN texels count as 0.
+Bxdf make_bxdf(const Scene& scene, const Material& material, const Vec2f& uv);
+
+/// f(wo, wi) of a BxDF in its local frame (the variant's eval()).
+Rgb eval(const Bxdf& bxdf, const Vec3f& wo, const Vec3f& wi, TransportMode mode);
+/// pdf(wo, wi) of a BxDF in its local frame.
+float pdf(const Bxdf& bxdf, const Vec3f& wo, const Vec3f& wi, TransportMode mode);
+/// sample() of a BxDF in its local frame.
+std::optional<BsdfSample> sample(const Bxdf& bxdf, const Vec3f& wo, float uc, const Vec2f& u,
+                                 TransportMode mode);
+/// flags() of a BxDF.
+uint32_t flags(const Bxdf& bxdf);
+/// to_string() of a BxDF.
+std::string to_string(const Bxdf& bxdf);
 
 /// A BxDF with its shading frame and geometric normal, in world space. Directions are unit
 /// world-space vectors pointing away from the surface.
 class Bsdf {
  public:
   /// The BSDF of `si`'s material with textures evaluated at si.uv, shading frame around
-  /// si.shading_n (normal-mapped when the material has a normal texture).
+  /// si.shading_n (normal-mapped when the material has a normal texture). A material index
+  /// outside the scene's list gives the default Material (grey diffuse); a non-finite or zero
+  /// shading normal falls back to the geometric one.
   Bsdf(const Scene& scene, const SurfaceInteraction& si);
+  /// From parts: `shading` is an orthonormal frame whose n lies in geometric_normal's
+  /// hemisphere (unit).
   Bsdf(const Bxdf& bxdf, const Frame& shading, const Vec3f& geometric_normal);
 
   /// f(wo, wi) without the cosine; zero for specular lobes and across the geometric surface
   /// in the wrong sense (see the file comment).
   Rgb f(const Vec3f& wo, const Vec3f& wi, TransportMode mode = TransportMode::Radiance) const;
+  /// Solid-angle density with which sample() draws the non-delta direction wi (before it drops
+  /// samples of zero value); 0 where f() is zeroed by the geometric test.
   float pdf(const Vec3f& wo, const Vec3f& wi, TransportMode mode = TransportMode::Radiance) const;
   /// Samples wi (world space in the result). nullopt when the sample has no contribution.
   std::optional<BsdfSample> sample(const Vec3f& wo, float uc, const Vec2f& u,
@@ -149,6 +109,10 @@ class Bsdf {
   std::string to_string() const;
 
  private:
+  /// True when (wo, wi) is a reflection or a transmission for both normals (see above).
+  bool consistent(const Vec3f& wo, const Vec3f& wi, const Vec3f& wo_local,
+                  const Vec3f& wi_local) const;
+
   Bxdf m_bxdf;
   Frame m_shading;
   Vec3f m_ng;

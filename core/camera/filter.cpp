@@ -16,7 +16,8 @@ float sample_tent(float u, float r) {
 }
 
 float erf_inv(float x) {
-  // Giles (2010) single-precision approximation, refined by two Newton steps on erf.
+  // Giles (2010), "Approximating the erfinv function": single-precision polynomial fits with a
+  // relative error of a few 1e-7, ample for a pixel offset (no Newton refinement needed).
   float w = -std::log(std::max(1e-30f, (1.f - x) * (1.f + x)));
   float p;
   if (w < 5.f) {
@@ -42,19 +43,14 @@ float erf_inv(float x) {
     p = 1.00167406f + p * w;
     p = 2.83297682f + p * w;
   }
-  float y = p * x;
-  for (int i = 0; i < 2; ++i) {
-    float err = std::erf(y) - x;
-    y -= err / (2.f / std::sqrt(kPi) * std::exp(-y * y));
-  }
-  return y;
+  return p * x;
 }
 
 // Gaussian truncated to [-r, r] by inverting its CDF.
 float sample_gaussian(float u, float sigma, float r) {
-  float a = std::erf(-r / (sigma * std::sqrt(2.f)));
+  // The truncated CDF spans [-b, b] in erf space (erf is odd).
   float b = std::erf(r / (sigma * std::sqrt(2.f)));
-  float e = a + u * (b - a);
+  float e = b * (2.f * u - 1.f);
   return clamp(sigma * std::sqrt(2.f) * erf_inv(e), -r, r);
 }
 

@@ -8,9 +8,23 @@ Image Integrator::to_display(const Image& mean, const ToneMapOptions& tone_map) 
   return nrlab::to_display(mean, tone_map);
 }
 
+void IntegratorCounters::add(const IntegratorCounters& o) {
+  camera_rays += o.camera_rays;
+  secondary_rays += o.secondary_rays;
+  shadow_rays += o.shadow_rays;
+  bounces += o.bounces;
+  light_samples += o.light_samples;
+  emitter_hits += o.emitter_hits;
+  refraction_checks += o.refraction_checks;
+  refraction_events += o.refraction_events;
+  rr_terminated += o.rr_terminated;
+  bsdf_failures += o.bsdf_failures;
+}
+
 void register_builtin_integrators(IntegratorRegistry& registry) {
   register_aov_integrators(registry);
   register_ao_integrator(registry);
+  register_path_integrators(registry);
 }
 
 const IntegratorRegistry& integrator_registry() {

@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/base/registry.h"
 #include "core/image/tonemap.h"
@@ -15,6 +16,8 @@ namespace nrlab {
 class Camera;
 class Config;
 class EmbreeScene;
+class LightSet;
+struct Effects;
 class Sampler;
 struct Scene;
 
@@ -24,17 +27,36 @@ struct LiSample {
   float alpha = 0.f;  ///< coverage: 1 when the camera ray hit geometry
 };
 
-/// Per-thread tallies an integrator keeps; the renderer adds them to named counters per tile.
+/// Per-thread tallies an integrator keeps; the renderer adds them to named counters once per
+/// render (no shared atomics in the sample loop).
 struct IntegratorCounters {
   int64_t camera_rays = 0;
-  int64_t secondary_rays = 0;  ///< extension and shadow/occlusion rays
+  int64_t secondary_rays = 0;     ///< extension and shadow/occlusion rays
+  int64_t shadow_rays = 0;        ///< of which shadow rays (next-event estimation, AO)
+  int64_t bounces = 0;            ///< surface interactions that scattered a path
+  int64_t light_samples = 0;      ///< next-event estimation samples taken
+  int64_t emitter_hits = 0;       ///< paths that hit an area light or escaped to the environment
+  int64_t refraction_checks = 0;  ///< bounces that ran the refraction code path
+  int64_t refraction_events = 0;  ///< sampled transmissions
+  int64_t rr_terminated = 0;      ///< paths ended by Russian roulette
+  int64_t bsdf_failures = 0;      ///< BSDF samples with no contribution
+
+  void add(const IntegratorCounters& o);
 };
 
 /// Read-only state shared by every integrator call of one render.
+/// Rays an integrator traced, recorded for benchmarks (single-threaded renders only).
+struct RayLog {
+  std::vector<Ray> intersect;  ///< closest-hit rays (camera and extension rays)
+  std::vector<Ray> occluded;   ///< shadow rays
+};
+
 struct RenderContext {
   const Scene& scene;
   const EmbreeScene& accel;
   const Camera& camera;
+  const LightSet* lights = nullptr;  ///< set when the integrator needs_lights()
+  RayLog* ray_log = nullptr;         ///< when set (one thread only), rays are appended to it
 };
 
 class Integrator {
@@ -45,6 +67,15 @@ class Integrator {
   /// (already started for this pixel sample) so results are deterministic.
   virtual LiSample li(const Ray& ray, Sampler& sampler, const RenderContext& ctx,
                       IntegratorCounters& counters) const = 0;
+
+  /// Called once per render, before any li(): decides per-render code paths (the path tracer
+  /// picks its specialization from the scene's effects here).
+  virtual void prepare(const RenderContext& /*ctx*/) {}
+  /// Whether li() needs ctx.lights.
+  virtual bool needs_lights() const { return false; }
+  /// The light-transport effects this render simulates (nullptr for integrators that do not
+  /// simulate light transport).
+  virtual const Effects* effects() const { return nullptr; }
 
   /// True when outputs are radiance-like (non-negative): the film then drops negative samples.
   virtual bool outputs_radiance() const { return true; }
@@ -69,5 +100,6 @@ std::unique_ptr<Integrator> create_integrator(const Config& cfg);
 // Built-in integrators (core/render/integrators/).
 void register_aov_integrators(IntegratorRegistry& registry);
 void register_ao_integrator(IntegratorRegistry& registry);
+void register_path_integrators(IntegratorRegistry& registry);
 
 }  // namespace nrlab

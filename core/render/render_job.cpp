@@ -1,5 +1,7 @@
 #include "core/render/render_job.h"
 
+#include <cmath>
+
 #include "core/accel/embree_scene.h"
 #include "core/base/format.h"
 #include "core/base/fs.h"
@@ -10,6 +12,8 @@
 #include "core/camera/filter.h"
 #include "core/image/image_io.h"
 #include "core/image/tonemap.h"
+#include "core/lights/light.h"
+#include "core/render/effects.h"
 #include "core/render/renderer.h"
 #include "core/run/run_dir.h"
 #include "core/sampling/sampler.h"
@@ -46,6 +50,15 @@ void check_camera_outside(const Scene& scene, const EmbreeScene& accel, const Ve
                  " double_sided: true if it is a room",
                  eye, scene.instances[i].name, w));
   }
+}
+
+/// sqrt of the mean per-pixel variance of the mean over pixels and channels: the expected RMSE
+/// of the image against the converged one.
+double estimated_rmse(const Film& film) {
+  Image var = film.variance_of_mean();
+  double sum = 0;
+  for (float v : var.values()) sum += v;
+  return var.values().empty() ? 0.0 : std::sqrt(sum / static_cast<double>(var.values().size()));
 }
 
 }  // namespace
@@ -114,6 +127,11 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
     accel = std::make_unique<EmbreeScene>(scene, accel_options);
   }
   check_camera_outside(scene, *accel, camera.position());
+  std::unique_ptr<LightSet> lights;
+  if (integrator->needs_lights()) {
+    ScopedTimer t("build_lights");
+    lights = std::make_unique<LightSet>(scene);
+  }
 
   // --- Render ----------------------------------------------------------------------------------
   RunDir run = RunDir::create("render", name, out);
@@ -122,7 +140,7 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
            scene.stats().triangles, resolution.x, resolution.y, render_options.spp,
            integrator->to_string(), num_threads());
   try {
-    RenderContext ctx{scene, *accel, camera};
+    RenderContext ctx{scene, *accel, camera, lights.get()};
     Stopwatch render_watch;
     RenderResult result = render(ctx, *integrator, *sampler, filter, render_options);
     timer("render").add_seconds(render_watch.seconds());
@@ -151,6 +169,12 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
         write_image(run / "variance.exr", result.film.variance_of_mean());
         run.add_output("variance_exr", "variance.exr");
       }
+      if (result.aovs)
+        for (Aov aov : result.aovs->aovs()) {
+          std::string file = "aov_" + to_string(aov) + ".exr";
+          write_image(run / file, result.aovs->image(aov));
+          run.add_output("aov_" + to_string(aov), file);
+        }
     }
 
     Json summary = make_summary("render", "ok", wall.seconds());
@@ -174,6 +198,17 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
     film.set("dropped_inf", result.film.stats().dropped_inf);
     film.set("dropped_negative", result.film.stats().dropped_negative);
     r.set("film", film);
+    // The error of the mean image and the samples per pixel a target RMSE needs (RMSE falls as
+    // 1 / sqrt(spp) for an unbiased estimator).
+    double rmse = estimated_rmse(result.film);
+    r.set("estimated_rmse", rmse);
+    Json needed = Json::object();
+    for (double target : {1e-2, 5e-3, 1e-3})
+      needed.set(format("{}", target),
+                 rmse > 0 ? std::ceil(result.spp_done * (rmse / target) * (rmse / target)) : 0.0);
+    r.set("spp_for_rmse", needed);
+    if (const Effects* effects = integrator->effects()) r.set("effects", effects->to_json());
+    if (lights) r.set("lights", lights->to_string());
     summary.set("render", r);
     write_summary(run, summary);
     log_info("wrote {} ({:.2f} s, {} Mrays/s)", run.path().string(), wall.seconds(),

@@ -6,12 +6,14 @@
 #include <vector>
 
 #include "core/accel/embree_scene.h"
+#include "core/base/check.h"
 #include "core/base/log.h"
 #include "core/base/parallel.h"
 #include "core/base/progress.h"
 #include "core/base/stats.h"
 #include "core/camera/camera.h"
 #include "core/config/config.h"
+#include "core/lights/light.h"
 #include "core/sampling/sampler.h"
 
 namespace nrlab {
@@ -24,13 +26,21 @@ RenderOptions RenderOptions::from_config(const Config& cfg, int spp) {
     cfg.fail("max_seconds", "must be >= 0 (0 = no limit)");
   o.tile_size = cfg.get<int>("tile_size", 16);
   if (o.tile_size < 1 || o.tile_size > 1024) cfg.fail("tile_size", "must be in [1, 1024]");
+  o.aovs = parse_aovs(cfg, "aovs");
   return o;
 }
 
-RenderResult render(const RenderContext& ctx, const Integrator& integrator, const Sampler& sampler,
+RenderResult render(const RenderContext& ctx, Integrator& integrator, const Sampler& sampler,
                     const PixelFilter& filter, const RenderOptions& options) {
   const Vec2i res = ctx.camera.resolution();
+  NR_CHECK_MSG(!integrator.needs_lights() || ctx.lights, "integrator {} needs the scene's lights",
+               integrator.name());
+  NR_CHECK_MSG(!ctx.ray_log || num_threads() == 1, "recording rays needs one thread, not {}",
+               num_threads());
+  integrator.prepare(ctx);
   RenderResult result{Film(res, integrator.outputs_radiance())};
+  if (!options.aovs.empty()) result.aovs = std::make_unique<AovBuffers>(res, options.aovs);
+  AovBuffers* aovs = result.aovs.get();
   const int ts = options.tile_size;
   const int tiles_x = (res.x + ts - 1) / ts, tiles_y = (res.y + ts - 1) / ts;
   const int64_t n_tiles = static_cast<int64_t>(tiles_x) * tiles_y;
@@ -55,6 +65,7 @@ RenderResult render(const RenderContext& ctx, const Integrator& integrator, cons
       Sampler& s = *samplers[static_cast<size_t>(thread)];
       IntegratorCounters& c = counters[static_cast<size_t>(thread)];
       FilmStats& fs = film_stats[static_cast<size_t>(thread)];
+      FilmStats aov_stats;  // AOVs are data: their samples are not part of the film's tally
       for (int64_t tile = begin; tile < end; ++tile) {
         const int x0 = static_cast<int>(tile % tiles_x) * ts,
                   y0 = static_cast<int>(tile / tiles_x) * ts;
@@ -66,13 +77,16 @@ RenderResult render(const RenderContext& ctx, const Integrator& integrator, cons
               Vec2f offset = filter.sample(s.get_pixel_2d());
               Vec2f p_film(static_cast<float>(x) + 0.5f + offset.x,
                            static_cast<float>(y) + 0.5f + offset.y);
-              LiSample li = integrator.li(ctx.camera.generate_ray(p_film), s, ctx, c);
+              Ray camera_ray = ctx.camera.generate_ray(p_film);
+              if (aovs) aovs->add(x, y, i, camera_ray, ctx, aov_stats);
+              LiSample li = integrator.li(camera_ray, s, ctx, c);
               result.film.add_sample(x, y, li.value, li.alpha, fs);
             }
         bar.update(static_cast<int64_t>(x1 - x0) * (y1 - y0) * count);
       }
-      // Embree buffers single-ray counts per thread; publish them while on this thread.
+      // Embree and the lights buffer their counts per thread; publish them while on this thread.
       EmbreeScene::flush_thread_counters();
+      LightSet::flush_thread_counters();
     });
     done += count;
     if (options.max_seconds > 0) {
@@ -86,12 +100,20 @@ RenderResult render(const RenderContext& ctx, const Integrator& integrator, cons
 
   // Merge per-thread tallies and publish them as named counters.
   for (int t = 0; t < n_threads; ++t) {
-    result.counters.camera_rays += counters[static_cast<size_t>(t)].camera_rays;
-    result.counters.secondary_rays += counters[static_cast<size_t>(t)].secondary_rays;
+    result.counters.add(counters[static_cast<size_t>(t)]);
     result.film.merge_stats(film_stats[static_cast<size_t>(t)]);
   }
-  counter("render.camera_rays").add(result.counters.camera_rays);
-  counter("render.secondary_rays").add(result.counters.secondary_rays);
+  const IntegratorCounters& c = result.counters;
+  counter("render.camera_rays").add(c.camera_rays);
+  counter("render.secondary_rays").add(c.secondary_rays);
+  counter("render.shadow_rays").add(c.shadow_rays);
+  counter("render.bounces").add(c.bounces);
+  counter("render.light_samples").add(c.light_samples);
+  counter("render.emitter_hits").add(c.emitter_hits);
+  counter("render.refraction_checks").add(c.refraction_checks);
+  counter("render.refraction_events").add(c.refraction_events);
+  counter("render.rr_terminated").add(c.rr_terminated);
+  counter("render.bsdf_failures").add(c.bsdf_failures);
   const FilmStats& s = result.film.stats();
   counter("film.samples").add(s.samples);
   counter("film.dropped_nan").add(s.dropped_nan);

@@ -4,8 +4,11 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <vector>
 
 #include "core/camera/filter.h"
+#include "core/render/aov.h"
 #include "core/render/film.h"
 #include "core/render/integrator.h"
 
@@ -16,8 +19,10 @@ struct RenderOptions {
   double max_seconds = 0;  ///< time budget; 0 = none (render all spp)
   int tile_size = 16;      ///< pixels per tile side
   bool progress = true;    ///< show a progress bar
+  std::vector<Aov> aovs;   ///< AOVs rendered alongside (one extra camera ray per sample)
 
-  /// Reads `max_seconds` and `tile_size` from the render section (spp comes from the sampler).
+  /// Reads `max_seconds`, `tile_size` and `aovs` from the render section (spp comes from the
+  /// sampler).
   static RenderOptions from_config(const Config& cfg, int spp);
 };
 
@@ -26,10 +31,12 @@ struct RenderResult {
   int spp_done = 0;    ///< complete passes (every pixel has this many samples)
   double seconds = 0;  ///< wall time of the loop
   IntegratorCounters counters;
+  std::unique_ptr<AovBuffers> aovs;  ///< set when options.aovs is not empty
 };
 
-/// Renders `ctx.scene` through `ctx.camera` with `integrator`. `sampler` is cloned per thread.
-RenderResult render(const RenderContext& ctx, const Integrator& integrator, const Sampler& sampler,
+/// Renders `ctx.scene` through `ctx.camera` with `integrator` (prepare()d first). `sampler`
+/// is cloned per thread.
+RenderResult render(const RenderContext& ctx, Integrator& integrator, const Sampler& sampler,
                     const PixelFilter& filter, const RenderOptions& options);
 
 }  // namespace nrlab

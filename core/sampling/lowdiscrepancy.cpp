@@ -55,14 +55,6 @@ uint32_t permutation_element(uint32_t i, uint32_t n, uint64_t seed) {
   return static_cast<uint32_t>(rotated >= n ? rotated - n : rotated);
 }
 
-uint32_t reverse_bits(uint32_t v) {
-  v = ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
-  v = ((v >> 2) & 0x33333333u) | ((v & 0x33333333u) << 2);
-  v = ((v >> 4) & 0x0f0f0f0fu) | ((v & 0x0f0f0f0fu) << 4);
-  v = ((v >> 8) & 0x00ff00ffu) | ((v & 0x00ff00ffu) << 8);
-  return (v >> 16) | (v << 16);
-}
-
 uint32_t owen_scramble_base2(uint32_t v, uint64_t seed, int n_bits) {
   NR_DCHECK(n_bits, <=, 32);
   const uint64_t s = mix_bits(seed ^ 0xa0761d6478bd642full);
@@ -78,20 +70,6 @@ uint32_t owen_scramble_base2(uint32_t v, uint64_t seed, int n_bits) {
     out ^= flip << (31 - k);
   }
   return out;
-}
-
-uint32_t sobol_dim1_bits(uint32_t index) {
-  uint32_t v = 1u << 31, bits = 0;
-  for (; index != 0; index >>= 1, v ^= v >> 1)
-    if (index & 1u) bits ^= v;
-  return bits;
-}
-
-float sobol_sample(uint32_t index, int dim, uint64_t seed) {
-  NR_DCHECK(dim, <=, 1);
-  uint32_t bits = dim == 0 ? sobol_dim0_bits(index) : sobol_dim1_bits(index);
-  // fixed_to_float keeps 24 bits, so the lower 8 need no scrambling.
-  return fixed_to_float(owen_scramble_base2(bits, seed, 24));
 }
 
 namespace {

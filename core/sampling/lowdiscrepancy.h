@@ -11,6 +11,8 @@
 
 #include <cstdint>
 
+#include "core/sampling/hash.h"
+
 namespace nrlab {
 
 /// The image of `i` under a pseudo-random permutation of [0, n) selected by `seed` (a bijection
@@ -19,8 +21,14 @@ namespace nrlab {
 /// seed-derived offset (the idea of Kensler 2013, "Correlated multi-jittered sampling").
 uint32_t permutation_element(uint32_t i, uint32_t n, uint64_t seed);
 
-/// The bits of `v` in reverse order (bit 0 becomes bit 31).
-uint32_t reverse_bits(uint32_t v);
+/// The bits of `v` in reverse order (bit 0 becomes bit 31). Inline: the samplers call it for
+/// every coordinate.
+inline uint32_t reverse_bits(uint32_t v) {
+  v = __builtin_bswap32(v);
+  v = ((v >> 4) & 0x0f0f0f0fu) | ((v & 0x0f0f0f0fu) << 4);
+  v = ((v >> 2) & 0x33333333u) | ((v & 0x33333333u) << 2);
+  return ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
+}
 
 /// A 32-bit binary fraction in [0, 1) as a float in [0, 1): the top 24 bits times 2^-24, so
 /// rounding can never give 1.
@@ -33,18 +41,44 @@ inline float fixed_to_float(uint32_t bits) {
 /// the digits above it; the remaining low bits pass through unchanged.
 uint32_t owen_scramble_base2(uint32_t v, uint64_t seed, int n_bits = 32);
 
+/// A fast nested scrambling of a 32-bit binary fraction (the hash-based construction of Laine
+/// and Karras 2011 with the constants of Vegdahl 2021, as pbrt-v4's FastOwenScrambler): in
+/// bit-reversed order every step only carries information from lower to higher bits and is a
+/// bijection, so output digit k depends only on input digits 0..k and each level is a
+/// permutation — the property that preserves (t, m, s)-nets. About ten instructions instead of
+/// one hash per digit; the sobol sampler uses it.
+inline uint32_t fast_owen_scramble_base2(uint32_t v, uint64_t seed) {
+  const auto s = static_cast<uint32_t>(mix_bits(seed ^ 0x2545f4914f6cdd1dull));
+  v = reverse_bits(v);
+  // x ^= x * even and x *= odd only move information upwards; x += s carries upwards.
+  v ^= v * 0x3d20adeau;
+  v += s;
+  v *= (s >> 16) | 1u;
+  v ^= v * 0x05526c56u;
+  v ^= v * 0x53a22864u;
+  return reverse_bits(v);
+}
+
 /// Dimension 0 (van der Corput) and dimension 1 of the Sobol sequence as 32-bit fractions.
 /// Dimension 1's generator matrix is Pascal's triangle mod 2, whose columns follow from
 /// v_{k+1} = v_k ^ (v_k >> 1), so neither needs a table of direction numbers.
 inline uint32_t sobol_dim0_bits(uint32_t index) {
   return reverse_bits(index);
 }
-uint32_t sobol_dim1_bits(uint32_t index);
+inline uint32_t sobol_dim1_bits(uint32_t index) {
+  uint32_t v = 1u << 31, bits = 0;
+  for (; index != 0; index >>= 1, v ^= v >> 1)
+    if (index & 1u) bits ^= v;
+  return bits;
+}
 
 /// Point `index` of Sobol dimension `dim` (0 or 1), Owen-scrambled with `seed`; in [0, 1).
 /// For each m, the points 0 .. 2^m - 1 of the two dimensions form a (0, m, 2)-net: every
 /// elementary interval of area 2^-m holds exactly one point, scrambled or not.
-float sobol_sample(uint32_t index, int dim, uint64_t seed);
+inline float sobol_sample(uint32_t index, int dim, uint64_t seed) {
+  const uint32_t bits = dim == 0 ? sobol_dim0_bits(index) : sobol_dim1_bits(index);
+  return fixed_to_float(fast_owen_scramble_base2(bits, seed));
+}
 
 /// The radical inverse of `index` in `base` (digits mirrored about the point), in [0, 1).
 float radical_inverse(int base, uint64_t index);

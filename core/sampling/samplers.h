@@ -90,9 +90,10 @@ class HaltonSampler final : public Sampler {
 
 /// Padded, Owen-scrambled Sobol (pbrt-v4's PaddedSobolSampler idea): every 2D draw is the
 /// (0, 2)-sequence of Sobol dimensions 0 and 1, with the pixel's sample indices shuffled by a
-/// permutation seeded by hash(pixel, dimension, seed) and each coordinate scrambled with its
-/// own seed; a 1D draw is the scrambled van der Corput sequence. With a power-of-two spp the
-/// samples of every 2D draw form a (0, m, 2)-net; other counts take the first spp points.
+/// permutation seeded by a hash of (pixel, seed, dimension) and each coordinate scrambled with
+/// its own seed (a fast nested scramble); a 1D draw is the scrambled van der Corput sequence. With
+/// a power-of-two spp the samples of every 2D draw form a (0, m, 2)-net; other counts take the
+/// first spp points.
 class SobolSampler final : public Sampler {
  public:
   explicit SobolSampler(SamplerConfig config);
@@ -108,9 +109,12 @@ class SobolSampler final : public Sampler {
 
  private:
   Vec2f sample_2d(int dimension) const;
+  /// The sample index seen by the draw seeded `dimension_seed`: a seeded permutation of [0, spp).
+  uint32_t shuffled_index(uint64_t dimension_seed) const;
 
   SamplerConfig m_config;
-  Vec2i m_pixel{0, 0};
+  int m_log2_spp = -1;        ///< log2(spp) when spp is a power of two, else -1
+  uint64_t m_pixel_hash = 0;  ///< hash(pixel, seed), computed once per pixel sample
   int m_sample_index = 0;
   int m_dimension = 2;
 };

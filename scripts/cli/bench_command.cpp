@@ -3,8 +3,10 @@
 #include <cstdio>
 
 #include "core/base/format.h"
+#include "core/base/parallel.h"
 #include "core/scene/load.h"
 #include "scripts/bench/bench_embree.h"
+#include "scripts/bench/bench_pathtracer.h"
 #include "scripts/cli/cli.h"
 
 namespace nrlab::cli {
@@ -41,13 +43,29 @@ int bench_embree(const Args& args) {
   return run_embree_bench(o);
 }
 
+int bench_pathtracer(const Args& args) {
+  PathTracerBenchOptions o;
+  bool quick = args.flag("quick");
+  o.width = o.height = parse_int_option(args, "size", quick ? 128 : 512, 8, 8192);
+  o.spp = parse_int_option(args, "spp", quick ? 8 : 64, 1, 1 << 20);
+  o.max_depth = parse_int_option(args, "max-depth", 8, 1, 1024);
+  o.repetitions = parse_int_option(args, "repetitions", quick ? 1 : 2, 1, 1000);
+  o.threads = args.threads ? (*args.threads == 0 ? hardware_threads() : *args.threads) : 2;
+  if (auto scene = args.option("scene")) o.scene = *scene;
+  if (auto bin = args.option("embree-pathtracer")) o.embree_pathtracer = *bin;
+  args.check_options_used();
+  return run_pathtracer_bench(o);
+}
+
 int run_bench(const Args& args) {
   if (args.positionals.size() != 1 || !args.overrides.empty())
     throw ConfigError({"command line"}, "",
-                      "usage: nrlab bench embree [options] (see nrlab bench --help)");
+                      "usage: nrlab bench embree|pathtracer [options] (see nrlab bench --help)");
   const std::string& name = args.positionals[0];
   if (name == "embree") return bench_embree(args);
-  throw ConfigError({"command line"}, "", format("unknown benchmark '{}'; known: embree", name));
+  if (name == "pathtracer") return bench_pathtracer(args);
+  throw ConfigError({"command line"}, "",
+                    format("unknown benchmark '{}'; known: embree, pathtracer", name));
 }
 
 }  // namespace
@@ -55,18 +73,28 @@ int run_bench(const Args& args) {
 void register_bench_command(CommandRegistry& r) {
   r.add("bench", "run a benchmark", [] {
     Command c;
-    c.summary = "run a benchmark and print its figures (embree)";
+    c.summary = "run a benchmark and print its figures (embree, pathtracer)";
     c.usage =
         "Usage: nrlab bench embree [--quick] [--size N] [--repetitions N] [--triangles N] "
-        "[--threads N]\n\n"
+        "[--threads N]\n"
+        "       nrlab bench pathtracer [--quick] [--size N] [--spp N] [--max-depth N] [--threads "
+        "N]\n"
+        "                              [--scene SPEC] [--embree-pathtracer BIN]\n\n"
         "embree: ray throughput (Mrays/s) of primary (coherent) and incoherent (cosine bounce)\n"
         "rays through the single-ray and batched APIs, default and robust mode, with 1 and 2\n"
         "threads, on the Cornell box and on a procedural scene of at least --triangles\n"
         "triangles (default 1000000), plus BVH build times.\n"
         "  --size N          N x N camera rays per pass (default 512)\n"
         "  --repetitions N   timed passes per figure; best and median are printed (default 5)\n"
-        "  --quick           a smaller run (128 x 128, 100k triangles, 2 repetitions)\n";
-    c.value_options = {"size", "repetitions", "triangles"};
+        "  --quick           a smaller run (128 x 128, 100k triangles, 2 repetitions)\n\n"
+        "pathtracer: the path tracer on SPEC (default builtin:cornell_box) at N x N (512) with\n"
+        "--spp (64) and --max-depth (8) on --threads (2): paths/s and rays/s; the time the\n"
+        "effect analysis saves; raw Embree throughput on the path tracer's recorded rays and the\n"
+        "ratio (goal >= 0.6); and Embree's tutorial `pathtracer` (embree-tools) on the scene\n"
+        "exported as OBJ with a point light in place of the area light, time per sample per "
+        "pixel.\n";
+    c.value_options = {"size",      "repetitions", "triangles",        "spp",
+                       "max-depth", "scene",       "embree-pathtracer"};
     c.run = run_bench;
     return c;
   });

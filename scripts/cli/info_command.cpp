@@ -4,12 +4,16 @@
 
 #include "core/base/format.h"
 #include "core/base/json.h"
+#include "core/render/effects.h"
 #include "core/scene/load.h"
 #include "scripts/cli/cli.h"
 
 namespace nrlab::cli {
 
 namespace {
+
+/// The path tracer's default maximum depth, for the effects `nrlab info` reports.
+constexpr int kInfoMaxDepth = 16;
 
 Json scene_info_json(const Scene& scene) {
   SceneStats s = scene.stats();
@@ -42,6 +46,8 @@ Json scene_info_json(const Scene& scene) {
   Json cameras = Json::array();
   for (const auto& c : scene.cameras) cameras.push_back(c.name);
   j.set("cameras", cameras);
+  // What the path tracer would simulate for this scene (with its default max_depth).
+  j.set("effects", analyze_effects(scene, kInfoMaxDepth).to_json());
   return j;
 }
 
@@ -72,6 +78,14 @@ int run_info(const Args& args) {
   std::printf("environment  %s\n", s.environment.c_str());
   std::printf("bounds       %s\n", s.bounds.to_string().c_str());
   std::printf("cameras      %zu\n", s.cameras);
+  Effects effects = analyze_effects(scene, kInfoMaxDepth);
+  std::printf("effects      %s (path tracer, max_depth %d)\n", effects.to_string().c_str(),
+              kInfoMaxDepth);
+  for (const auto& [name, reason] : effects.reasons) {
+    const auto on = effects.enabled();
+    bool enabled = std::find(on.begin(), on.end(), name) != on.end();
+    std::printf("  %-3s %-17s %s\n", enabled ? "on" : "off", name.c_str(), reason.c_str());
+  }
   return 0;
 }
 
@@ -85,7 +99,8 @@ void register_info_command(CommandRegistry& r) {
         "Usage: nrlab info SCENE [--json]\n\n"
         "SCENE is builtin:NAME, a scene file (.yaml), or a model (.gltf, .glb, .obj).\n"
         "Prints triangles, meshes and instances, materials by type, textures, lights by kind,\n"
-        "the environment, the world-space bounds and the cameras.\n\n"
+        "the environment, the world-space bounds, the cameras, and the light-transport effects\n"
+        "the path tracer would simulate (each enabled or not, and why).\n\n"
         "  --json   print the statistics as JSON\n";
     c.run = run_info;
     return c;

@@ -47,6 +47,7 @@ class AoIntegrator : public Integrator {
       Ray occ = spawn_ray(si, w);
       occ.tmax = m_max_distance;
       ++counters.secondary_rays;
+      ++counters.shadow_rays;
       if (!ctx.accel.occluded(occ)) ++unoccluded;
     }
     return {Rgb(static_cast<float>(unoccluded) / static_cast<float>(m_samples)), 1.f};

@@ -1,6 +1,8 @@
 // Simple integrators that return one property of the first surface a camera ray hits:
 // albedo (base colour), shading normal and depth. Useful on their own (datasets' AOVs,
 // debugging) and to test the pipeline end to end without light transport.
+#include "core/render/aov.h"
+
 #include <cmath>
 
 #include "core/accel/embree_scene.h"
@@ -14,20 +16,6 @@
 namespace nrlab {
 
 namespace {
-
-/// The colour a material "is": base colour with textures; for a conductor given by its complex
-/// IOR, the Fresnel reflectance at normal incidence ((eta-1)^2 + k^2) / ((eta+1)^2 + k^2).
-Rgb material_albedo(const Scene& scene, const Material& m, const Vec2f& uv) {
-  if (m.type == MaterialType::Conductor && !m.use_schlick) {
-    Rgb f0;
-    for (int c = 0; c < 3; ++c) {
-      float e = m.eta[c], k = m.k[c];
-      f0[c] = ((e - 1) * (e - 1) + k * k) / ((e + 1) * (e + 1) + k * k);
-    }
-    return f0;
-  }
-  return eval_base_color(scene, m, uv);
-}
 
 class AlbedoIntegrator : public Integrator {
  public:

@@ -8,6 +8,7 @@
 #include "core/base/parallel.h"
 #include "core/camera/camera.h"
 #include "core/config/config.h"
+#include "core/lights/light.h"
 #include "core/render/film.h"
 #include "core/render/renderer.h"
 #include "core/sampling/sampler.h"
@@ -53,13 +54,16 @@ TEST(Film, VarianceOfTheMeanMatchesTheSamples) {
 struct Fixture {
   Scene scene;
   std::unique_ptr<EmbreeScene> accel;
+  std::unique_ptr<LightSet> lights;
   std::unique_ptr<Camera> camera;
+  RenderContext ctx() const { return {scene, *accel, *camera, lights.get()}; }
 };
 
 Fixture make_fixture(const std::string& spec, Vec2i res) {
   Fixture f;
   f.scene = load_scene(spec);
   f.accel = std::make_unique<EmbreeScene>(f.scene);
+  f.lights = std::make_unique<LightSet>(f.scene);
   f.camera = std::make_unique<Camera>(f.scene.cameras[0], res);
   return f;
 }
@@ -69,25 +73,37 @@ Config yaml(const std::string& text) {
 }
 
 TEST(Renderer, BitIdenticalForAnyThreadCount) {
+  // Every registered sampler with the AO integrator, and every registered integrator with the
+  // default sampler, on a scene with glass, metal, textures and every kind of light.
   set_log_level(LogLevel::Warn);
-  Fixture f = make_fixture("builtin:cornell_box", {40, 30});
-  RenderContext ctx{f.scene, *f.accel, *f.camera};
+  Fixture f =
+      make_fixture((testing::source_dir() / "configs/scenes/example.yaml").string(), {40, 30});
+  RenderContext ctx = f.ctx();
   PixelFilter filter = PixelFilter::from_config(yaml("filter: gaussian"));
-  for (const auto& type : sampler_registry().names()) {
-    auto sampler = create_sampler(yaml("type: " + type + "\nspp: 8\n"));
-    auto integrator = create_integrator(yaml("type: ao\nsamples: 2\n"));
+  std::vector<std::pair<std::string, std::string>> cases;
+  for (const auto& s : sampler_registry().names()) cases.emplace_back(s, "ao");
+  for (const auto& i : integrator_registry().names()) cases.emplace_back("sobol", i);
+  for (const auto& [sampler_type, integrator_type] : cases) {
+    auto sampler = create_sampler(yaml("type: " + sampler_type + "\nspp: 8\n"));
+    auto integrator = create_integrator(yaml("type: " + integrator_type + "\n"));
     RenderOptions o;
     o.spp = 8;
     o.progress = false;
-    std::vector<float> first;
+    o.aovs = {Aov::Albedo, Aov::Depth};
+    std::vector<float> first, first_aov;
     for (int threads : {1, 2, 3}) {
       set_num_threads(threads);
       o.tile_size = threads == 3 ? 7 : 16;  // tile size does not matter either
-      Image img = render(ctx, *integrator, *sampler, filter, o).film.mean();
-      if (first.empty())
+      RenderResult r = render(ctx, *integrator, *sampler, filter, o);
+      Image img = r.film.mean();
+      if (first.empty()) {
         first = img.values();
-      else
-        EXPECT_EQ(img.values(), first) << type << " with " << threads << " threads";
+        first_aov = r.aovs->image(Aov::Albedo).values();
+      } else {
+        EXPECT_EQ(img.values(), first)
+            << sampler_type << "/" << integrator_type << " with " << threads << " threads";
+        EXPECT_EQ(r.aovs->image(Aov::Albedo).values(), first_aov);
+      }
     }
   }
   set_num_threads(0);
@@ -96,7 +112,7 @@ TEST(Renderer, BitIdenticalForAnyThreadCount) {
 
 TEST(Renderer, TimeBudgetStopsAfterAPass) {
   Fixture f = make_fixture("builtin:cornell_box", {16, 16});
-  RenderContext ctx{f.scene, *f.accel, *f.camera};
+  RenderContext ctx = f.ctx();
   auto sampler = create_sampler(yaml("spp: 100000\n"));
   auto integrator = create_integrator(yaml("type: ao\n"));
   RenderOptions o;
@@ -130,7 +146,7 @@ TEST(AmbientOcclusion, MatchesTheAnalyticDiskOccluder) {
   testing::ScratchDir dir;
   auto path = dir.write("disk.yaml", scene);
   Fixture f = make_fixture(path.string(), {8, 8});
-  RenderContext ctx{f.scene, *f.accel, *f.camera};
+  RenderContext ctx = f.ctx();
   auto sampler = create_sampler(yaml("type: independent\nspp: 64\nseed: 3\n"));
   auto integrator = create_integrator(yaml("type: ao\nsamples: 64\nnormal: geometric\n"));
   RenderOptions o;
@@ -161,7 +177,7 @@ TEST(AmbientOcclusion, ClosedRoomIsFullyOccludedAndOpenPlaneIsNot) {
                 "camera: {position: [0, 3, 0.1], look_at: [0, 0, 0]}\n");
   for (auto [path, value] : {std::pair{closed, 0.f}, std::pair{open, 1.f}}) {
     Fixture f = make_fixture(path.string(), {8, 8});
-    RenderContext ctx{f.scene, *f.accel, *f.camera};
+    RenderContext ctx = f.ctx();
     auto sampler = create_sampler(yaml("spp: 4\n"));
     auto integrator = create_integrator(yaml("type: ao\nsamples: 16\n"));
     RenderOptions o;

@@ -156,5 +156,28 @@ TEST(LowDiscrepancy, Primes) {
   NR_EXPECT_THROW_MSG(prime(kPrimeCount), InternalError, "i < kPrimeCount");
 }
 
+TEST(LowDiscrepancy, FastOwenScrambleIsANestedScrambling) {
+  // Every prefix of k output bits is a bijective function of the same k input bits: inputs
+  // that agree on their top k bits agree on the top k output bits, and the 2^k prefixes map to
+  // 2^k distinct prefixes.
+  for (uint64_t seed : {0ull, 1ull, 12345ull, 0xdeadbeefull}) {
+    for (int k : {1, 4, 8, 12, 16}) {
+      std::vector<bool> seen(size_t{1} << k, false);
+      for (uint32_t prefix = 0; prefix < (1u << k); ++prefix) {
+        uint32_t base = prefix << (32 - k);
+        uint32_t out = fast_owen_scramble_base2(base, seed) >> (32 - k);
+        ASSERT_FALSE(seen[out]) << "seed " << seed << " k " << k;
+        seen[out] = true;
+        // Lower bits do not change the prefix of the output.
+        for (uint32_t low : {1u, 0x1234u, (1u << (32 - k)) - 1}) {
+          uint32_t v = base | (low & ((1u << (32 - k)) - 1));
+          ASSERT_EQ(fast_owen_scramble_base2(v, seed) >> (32 - k), out);
+        }
+      }
+    }
+  }
+  EXPECT_NE(fast_owen_scramble_base2(0x12345678u, 1), fast_owen_scramble_base2(0x12345678u, 2));
+}
+
 }  // namespace
 }  // namespace nrlab

@@ -1,0 +1,315 @@
+// The ground-truth path tracer (pbrt-v4's PathIntegrator): next-event estimation with multiple
+// importance sampling (power heuristic, beta = 2) between light and BSDF sampling, Russian
+// roulette after depth 3 with survival from the throughput capped at 0.95, and a maximum
+// depth. `direct` is the same estimator with max_depth 1.
+//
+// Simulate only what the scene calls for: li_impl is compiled once per combination of five
+// switches (area lights, delta lights, environment, specular lobes, refraction), and prepare()
+// picks the instance that analyze_effects() asks for, once per render. A disabled switch
+// removes its code from the loop entirely; the refraction switch's work is counted in
+// refraction_events so tests can see that it never runs.
+#include <array>
+#include <cmath>
+
+#include "core/accel/embree_scene.h"
+#include "core/accel/interaction.h"
+#include "core/base/format.h"
+#include "core/base/log.h"
+#include "core/base/strings.h"
+#include "core/bsdf/bsdf.h"
+#include "core/config/config.h"
+#include "core/lights/light.h"
+#include "core/render/effects.h"
+#include "core/render/integrator.h"
+#include "core/sampling/sampler.h"
+#include "core/scene/scene.h"
+
+namespace nrlab {
+
+namespace {
+
+enum : uint32_t {
+  kArea = 1,
+  kDelta = 2,
+  kEnv = 4,
+  kSpecular = 8,
+  kRefraction = 16,
+  kAllFeatures = 31,
+};
+
+/// Power heuristic with beta = 2 (Veach 1997), for one sample of each strategy.
+inline float power_heuristic(float f_pdf, float g_pdf) {
+  float f = f_pdf * f_pdf, g = g_pdf * g_pdf;
+  if (std::isinf(f)) return 1.f;  // a delta-like density always wins
+  return f + g > 0 ? f / (f + g) : 0.f;
+}
+
+/// Which estimators of direct light contribute: both with MIS (the default), or one alone (for
+/// tests that check the three agree, and for comparisons).
+enum class Strategy { Mis, Light, Bsdf };
+
+struct PathOptions {
+  Strategy strategy = Strategy::Mis;
+  int max_depth = 16;  ///< maximum number of scattering events (1 = direct lighting)
+  int rr_depth = 3;    ///< Russian roulette starts after this many bounces
+  float rr_max_survival = 0.95f;
+  bool caustics = true;  ///< runtime switch: emission reached via diffuse -> specular chains
+  bool visible_emitters = true;
+};
+
+/// One camera path. Compiled once per combination of the feature bits F (see the file comment).
+template <uint32_t F>
+LiSample path_li(const PathOptions& o, const Ray& camera_ray, Sampler& sampler,
+                 const RenderContext& ctx, IntegratorCounters& counters) {
+  constexpr bool kHasArea = (F & kArea) != 0;
+  constexpr bool kHasDelta = (F & kDelta) != 0;
+  constexpr bool kHasEnv = (F & kEnv) != 0;
+  constexpr bool kHasSpecular = (F & kSpecular) != 0;
+  constexpr bool kHasRefraction = (F & kRefraction) != 0;
+  constexpr bool kHasLights = kHasArea || kHasDelta || kHasEnv;
+  const LightSet& lights = *ctx.lights;
+
+  // MIS weights of the two estimators of direct light; with one strategy alone, that one
+  // gets weight 1 and the other 0 (still unbiased: each alone covers every non-delta light).
+  auto weight_bsdf = [&](float bsdf_pdf, float light_pdf) {
+    return o.strategy == Strategy::Mis ? power_heuristic(bsdf_pdf, light_pdf)
+                                       : (o.strategy == Strategy::Bsdf ? 1.f : 0.f);
+  };
+  auto weight_light = [&](float light_pdf, float bsdf_pdf) {
+    return o.strategy == Strategy::Mis ? power_heuristic(light_pdf, bsdf_pdf)
+                                       : (o.strategy == Strategy::Light ? 1.f : 0.f);
+  };
+  if (ctx.ray_log) ctx.ray_log->intersect.push_back(camera_ray);
+
+  LiSample out;
+  Rgb L(0.f), beta(1.f);
+  float eta_scale = 1.f;         // product of eta^2 over refractions (for Russian roulette)
+  bool specular_bounce = false;  // the last bounce sampled a delta lobe
+  bool after_diffuse = false;    // a non-specular bounce happened (for the caustics switch)
+  float prev_bsdf_pdf = 0.f;     // solid-angle pdf of the last BSDF sample, for MIS on emitters
+  LightSampleContext prev_ctx;
+  Ray ray = camera_ray;
+  ++counters.camera_rays;
+
+  for (int depth = 0;; ++depth) {
+    // --- Intersect -------------------------------------------------------------------------------
+    if (depth > 0) ++counters.secondary_rays;
+    std::optional<Hit> hit = ctx.accel.intersect(ray);
+    // Emitted light is added without MIS for camera rays and after delta bounces (light
+    // sampling cannot produce those directions), except that the caustics switch drops light
+    // reached through specular chains after a diffuse bounce.
+    const bool unweighted = depth == 0 || (kHasSpecular && specular_bounce);
+    const bool count_emission = (depth > 0 || o.visible_emitters) &&
+                                !(kHasSpecular && specular_bounce && after_diffuse && !o.caustics);
+
+    if (!hit) {
+      if constexpr (kHasEnv) {
+        Vec3f d = normalize(ray.d);
+        Rgb le = lights.environment_radiance(d);
+        if (count_emission && max_component(le) > 0) {
+          ++counters.emitter_hits;
+          if (unweighted) {
+            L += beta * le;
+          } else {
+            int64_t env = lights.environment_index();
+            float light_pdf =
+                lights.choice_pmf(static_cast<size_t>(env)) * lights.environment_pdf(d);
+            L += beta * le * weight_bsdf(prev_bsdf_pdf, light_pdf);
+          }
+        }
+      }
+      break;
+    }
+    SurfaceInteraction si = ctx.accel.interaction(ray, *hit);
+    if (depth == 0) out.alpha = 1.f;
+
+    // --- Emission of a hit area light
+    // --------------------------------------------------------------
+    if constexpr (kHasArea) {
+      int64_t light = lights.area_light_index(si.instance, si.triangle);
+      if (light >= 0 && count_emission) {
+        Rgb le = lights.area_radiance(static_cast<size_t>(light), si.n, si.uv, si.wo);
+        if (max_component(le) > 0) {
+          ++counters.emitter_hits;
+          if (unweighted) {
+            L += beta * le;
+          } else {
+            float light_pdf =
+                lights.choice_pmf(static_cast<size_t>(light)) *
+                lights.pdf_li(static_cast<size_t>(light), prev_ctx, normalize(ray.d), si.p, si.n);
+            L += beta * le * weight_bsdf(prev_bsdf_pdf, light_pdf);
+          }
+        }
+      }
+    }
+    if (depth >= o.max_depth) break;
+
+    // --- Scatter
+    // -----------------------------------------------------------------------------------
+    Bsdf bsdf(ctx.scene, si);
+    const Vec3f wo = si.wo;
+    const Vec3f ns = bsdf.shading_frame().n;
+    ++counters.bounces;
+
+    // Next-event estimation: one light chosen by power, MIS-weighted against BSDF sampling.
+    if constexpr (kHasLights) {
+      const float u_light = sampler.get_1d();
+      const Vec2f u_point = sampler.get_2d();
+      if (bsdf.has_non_specular() && o.strategy != Strategy::Bsdf) {
+        if (auto chosen = lights.choose(u_light)) {
+          auto [light, pmf] = *chosen;
+          LightSampleContext lctx{si.p, si.n, si.p_error};
+          ++counters.light_samples;
+          if (auto ls = lights.sample_li(light, lctx, u_point);
+              ls && ls->pdf > 0 && max_component(ls->L) > 0) {
+            Rgb f = bsdf.f(wo, ls->wi) * std::fabs(dot(ls->wi, ns));
+            if (max_component(f) > 0) {
+              Ray shadow =
+                  std::isinf(ls->distance) ? spawn_ray(si, ls->wi) : spawn_ray_to(si, ls->p_light);
+              if (ctx.ray_log) ctx.ray_log->occluded.push_back(shadow);
+              ++counters.secondary_rays;
+              ++counters.shadow_rays;
+              if (!ctx.accel.occluded(shadow)) {
+                if (ls->delta) {
+                  L += beta * f * ls->L / pmf;
+                } else {
+                  float light_pdf = pmf * ls->pdf;
+                  L += beta * f * ls->L *
+                       (weight_light(light_pdf, bsdf.pdf(wo, ls->wi)) / light_pdf);
+                }
+              }
+            }
+          }
+        }
+      }
+    }
+
+    // BSDF sampling: the next direction.
+    const float u_lobe = sampler.get_1d();
+    const Vec2f u_dir = sampler.get_2d();
+    std::optional<BsdfSample> bs = bsdf.sample(wo, u_lobe, u_dir);
+    if (!bs || !(bs->pdf > 0) || max_component(bs->f) <= 0) {
+      ++counters.bsdf_failures;
+      break;
+    }
+    beta *= bs->f * (std::fabs(dot(bs->wi, ns)) / bs->pdf);
+    if constexpr (kHasSpecular) {
+      specular_bounce = bs->specular();
+      if (!specular_bounce) after_diffuse = true;
+    } else {
+      after_diffuse = true;
+    }
+    prev_bsdf_pdf = bs->specular() ? INFINITY : bs->pdf;
+    if constexpr (kHasRefraction) {
+      ++counters.refraction_checks;
+      if (bs->transmission()) {
+        ++counters.refraction_events;
+        eta_scale *= bs->eta * bs->eta;
+      }
+    }
+    prev_ctx = {si.p, si.n, si.p_error};
+    ray = spawn_ray(si, bs->wi);
+    if (ctx.ray_log) ctx.ray_log->intersect.push_back(ray);
+
+    // Russian roulette on the throughput (with the radiance scaling of refraction undone, so
+    // paths inside glass are not killed for their eta^2 factor).
+    const float u_rr = sampler.get_1d();
+    if (depth + 1 > o.rr_depth) {
+      float survive = std::min(o.rr_max_survival, max_component(beta * eta_scale));
+      if (!(u_rr < survive)) {
+        ++counters.rr_terminated;
+        break;
+      }
+      beta /= survive;
+    }
+  }
+  out.value = L;
+  return out;
+}
+
+using LiFn = LiSample (*)(const PathOptions&, const Ray&, Sampler&, const RenderContext&,
+                          IntegratorCounters&);
+
+template <size_t... I>
+constexpr std::array<LiFn, sizeof...(I)> make_table(std::index_sequence<I...>) {
+  return {&path_li<static_cast<uint32_t>(I)>...};
+}
+/// Every specialization, indexed by its feature bits.
+constexpr std::array<LiFn, 32> kPathTable = make_table(std::make_index_sequence<32>{});
+
+class PathIntegrator : public Integrator {
+ public:
+  PathIntegrator(const Config& cfg, bool direct_only) : m_direct_only(direct_only) {
+    if (direct_only) {
+      m_options.max_depth = 1;
+    } else {
+      m_options.max_depth = cfg.get<int>("max_depth", 16);
+      if (m_options.max_depth < 1 || m_options.max_depth > 1024)
+        cfg.fail("max_depth", "must be in [1, 1024]");
+      m_options.rr_depth = cfg.get<int>("rr_depth", 3);
+      if (m_options.rr_depth < 0) cfg.fail("rr_depth", "must be >= 0");
+    }
+    std::string strategy = cfg.get_choice("strategy", "mis", {"mis", "light", "bsdf"});
+    m_options.strategy = strategy == "mis"
+                             ? Strategy::Mis
+                             : (strategy == "light" ? Strategy::Light : Strategy::Bsdf);
+    // Forced effects ("refraction: true"), for ablations and the tests of the analysis.
+    Config forced = cfg.child("effects");
+    for (const auto& name : forced.keys()) {
+      if (std::find(effect_names().begin(), effect_names().end(), name) == effect_names().end())
+        forced.fail(name, format("unknown effect '{}'{}; known: {}", name,
+                                 did_you_mean(name, effect_names()), join(effect_names(), ", ")));
+      m_forced.emplace_back(name, forced.get<bool>(name, true));
+    }
+  }
+
+  void prepare(const RenderContext& ctx) override {
+    m_effects = analyze_effects(ctx.scene, m_options.max_depth);
+    for (const auto& [name, on] : m_forced) {
+      const std::vector<std::string> enabled = m_effects.enabled();
+      bool before = std::find(enabled.begin(), enabled.end(), name) != enabled.end();
+      force_effect(m_effects, name, on);
+      if (before && !on)
+        log_warn("effect '{}' is forced off although the scene needs it: the image is biased",
+                 name);
+    }
+    m_options.caustics = m_effects.caustics;
+    m_options.visible_emitters = m_effects.visible_emitters;
+    m_li = kPathTable[m_effects.specialization_bits() & kAllFeatures];
+  }
+
+  bool needs_lights() const override { return true; }
+  const Effects* effects() const override { return &m_effects; }
+
+  LiSample li(const Ray& ray, Sampler& sampler, const RenderContext& ctx,
+              IntegratorCounters& counters) const override {
+    return m_li(m_options, ray, sampler, ctx, counters);
+  }
+
+  std::string name() const override { return m_direct_only ? "direct" : "path"; }
+  std::string to_string() const override {
+    const char* strategies[] = {"mis", "light", "bsdf"};
+    return format("PathIntegrator(max_depth {}, rr_depth {}, strategy {}, effects: {})",
+                  m_options.max_depth, m_options.rr_depth,
+                  strategies[static_cast<int>(m_options.strategy)], m_effects.to_string());
+  }
+
+ private:
+  bool m_direct_only;
+  PathOptions m_options;
+  std::vector<std::pair<std::string, bool>> m_forced;
+  Effects m_effects;
+  LiFn m_li = kPathTable[kAllFeatures];
+};
+
+}  // namespace
+
+void register_path_integrators(IntegratorRegistry& registry) {
+  registry.add("path",
+               "unidirectional path tracing with NEE, MIS and Russian roulette (ground truth)",
+               [](const Config& c) { return std::make_unique<PathIntegrator>(c, false); });
+  registry.add("direct", "direct lighting only (path tracing with max_depth 1)",
+               [](const Config& c) { return std::make_unique<PathIntegrator>(c, true); });
+}
+
+}  // namespace nrlab

@@ -1,0 +1,225 @@
+#include "scripts/bench/bench_pathtracer.h"
+
+#include <cstdio>
+#include <cstdlib>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "core/accel/embree_scene.h"
+#include "core/base/format.h"
+#include "core/base/fs.h"
+#include "core/base/log.h"
+#include "core/base/parallel.h"
+#include "core/camera/camera.h"
+#include "core/config/config.h"
+#include "core/lights/light.h"
+#include "core/render/effects.h"
+#include "core/render/renderer.h"
+#include "core/sampling/sampler.h"
+#include "core/scene/load.h"
+#include "core/scene/obj_writer.h"
+#include "scripts/bench/bench_util.h"
+
+namespace nrlab {
+
+namespace {
+
+struct RenderTiming {
+  double seconds = 0;  ///< best wall time of the render loop
+  int64_t paths = 0, rays = 0;
+  std::string effects;
+};
+
+Config yaml(const std::string& text) {
+  return Config::parse(text, "<bench>", "");
+}
+
+RenderTiming time_render(const Scene& scene, const EmbreeScene& accel, const LightSet& lights,
+                         const Camera& camera, const std::string& integrator_yaml,
+                         const PathTracerBenchOptions& o) {
+  RenderTiming t;
+  t.seconds = 1e30;
+  for (int rep = 0; rep < std::max(1, o.repetitions); ++rep) {
+    auto integrator = create_integrator(yaml(integrator_yaml));
+    auto sampler = create_sampler(yaml(format("type: sobol\nspp: {}\n", o.spp)));
+    RenderOptions ro;
+    ro.spp = o.spp;
+    ro.progress = false;
+    RenderContext ctx{scene, accel, camera, &lights};
+    RenderResult r = render(ctx, *integrator, *sampler, PixelFilter{}, ro);
+    if (r.seconds < t.seconds) {
+      t.seconds = r.seconds;
+      t.paths = r.counters.camera_rays;
+      t.rays = r.counters.camera_rays + r.counters.secondary_rays;
+      t.effects = integrator->effects() ? integrator->effects()->to_string() : "";
+    }
+  }
+  return t;
+}
+
+/// Runs a command, returns its wall time in seconds (or a negative value when it failed).
+double time_command(const std::string& command) {
+  Stopwatch w;
+  int rc = std::system((command + " > /dev/null 2>&1").c_str());
+  return rc == 0 ? w.seconds() : -1.0;
+}
+
+}  // namespace
+
+int run_pathtracer_bench(const PathTracerBenchOptions& o) {
+  set_log_level(LogLevel::Warn);
+  const int saved_threads = num_threads();
+  set_num_threads(o.threads);
+  Scene scene = load_scene(o.scene);
+  EmbreeScene accel(scene);
+  LightSet lights(scene);
+  Camera camera(scene.cameras.at(0), {o.width, o.height});
+  const std::string pt = format("type: path\nmax_depth: {}\n", o.max_depth);
+
+  std::printf("path tracer benchmark: %s, %dx%d, %d spp, max_depth %d, %d threads (best of %d)\n",
+              o.scene.c_str(), o.width, o.height, o.spp, o.max_depth, num_threads(), o.repetitions);
+  std::printf("(wall-clock figures depend on the machine's load)\n\n");
+
+  // 1. The path tracer, with the effect analysis and with every effect forced on.
+  RenderTiming analyzed = time_render(scene, accel, lights, camera, pt, o);
+  std::string all_on = pt + "effects: {";
+  for (size_t i = 0; i < effect_names().size(); ++i)
+    all_on += (i ? ", " : "") + effect_names()[i] + ": true";
+  all_on += "}\n";
+  RenderTiming forced = time_render(scene, accel, lights, camera, all_on, o);
+  auto line = [&](const char* what, const RenderTiming& t) {
+    std::printf("  %-24s %7.3f s  %7.3f Mpaths/s  %7.2f Mrays/s   effects: %s\n", what, t.seconds,
+                static_cast<double>(t.paths) / t.seconds * 1e-6,
+                static_cast<double>(t.rays) / t.seconds * 1e-6, t.effects.c_str());
+  };
+  std::printf("path tracer:\n");
+  line("effects from analysis", analyzed);
+  line("every effect forced on", forced);
+  std::printf("  time saved by simulating only the needed effects: %.1f%%\n\n",
+              100.0 * (forced.seconds - analyzed.seconds) / forced.seconds);
+
+  // 2. Raw Embree on the recorded ray distribution (one spp traced on one thread).
+  RayLog log;
+  {
+    set_num_threads(1);
+    auto integrator = create_integrator(yaml(pt));
+    auto sampler = create_sampler(yaml("type: sobol\nspp: 1\n"));
+    RenderOptions ro;
+    ro.spp = 1;
+    ro.progress = false;
+    RenderContext ctx{scene, accel, camera, &lights, &log};
+    render(ctx, *integrator, *sampler, PixelFilter{}, ro);
+    set_num_threads(o.threads);
+  }
+  const size_t n_rays = log.intersect.size() + log.occluded.size();
+  std::vector<std::optional<Hit>> hits(log.intersect.size());
+  std::vector<uint8_t> occluded(log.occluded.size());
+  Throughput single = measure(std::max(3, o.repetitions), n_rays, [&] {
+    parallel_for(static_cast<int64_t>(log.intersect.size()), 1024, [&](int64_t b, int64_t e, int) {
+      for (int64_t i = b; i < e; ++i)
+        hits[static_cast<size_t>(i)] = accel.intersect(log.intersect[static_cast<size_t>(i)]);
+    });
+    parallel_for(static_cast<int64_t>(log.occluded.size()), 1024, [&](int64_t b, int64_t e, int) {
+      for (int64_t i = b; i < e; ++i)
+        occluded[static_cast<size_t>(i)] =
+            accel.occluded(log.occluded[static_cast<size_t>(i)]) ? 1 : 0;
+    });
+  });
+  Throughput batched = measure(std::max(3, o.repetitions), n_rays, [&] {
+    accel.intersect(log.intersect, hits, false);
+    accel.occluded(log.occluded, occluded, false);
+  });
+  const double pt_rays = static_cast<double>(analyzed.rays) / analyzed.seconds * 1e-6;
+  std::printf(
+      "raw Embree on the path tracer's rays (%zu closest-hit + %zu shadow rays from 1 spp):\n",
+      log.intersect.size(), log.occluded.size());
+  std::printf("  single-ray API %7.2f Mrays/s, batched API %7.2f Mrays/s (best)\n", single.best,
+              batched.best);
+  std::printf(
+      "  path tracer rays/s / raw Embree rays/s = %.2f (single-ray), %.2f (batched); goal >= "
+      "0.6\n\n",
+      pt_rays / single.best, pt_rays / batched.best);
+
+  // 3. Embree's tutorial path tracer on the scene exported as OBJ.
+  if (!o.embree_pathtracer.empty()) {
+    fs::path dir = fs::temp_directory_path() / format("nrlab-bench-{}", static_cast<int>(getpid()));
+    fs::create_directories(dir);
+    write_obj(scene, dir / "scene.obj");
+    // Embree's OBJ loader ignores emission (Ke): give it a point light at the centre of the
+    // scene's emitters (or above the scene) and render ours with the same point light too.
+    Vec3f light_pos = scene.bounds().center();
+    Rgb light_rgb(0.f);
+    Scene point_scene = scene;
+    {
+      Bounds3f emit;
+      double power = 0;
+      for (const auto& inst : scene.instances) {
+        const Mesh& m = scene.meshes[static_cast<size_t>(inst.mesh)];
+        const Material& mat = scene.materials[static_cast<size_t>(m.material)];
+        if (!mat.is_emissive()) continue;
+        for (size_t t = 0; t < m.triangles.size(); ++t) {
+          for (uint32_t v : {m.triangles[t].x, m.triangles[t].y, m.triangles[t].z})
+            emit.expand(inst.world_from_object.point(m.positions[v]));
+          power += 0.5 * m.triangle_area(t) * kPi * luminance(mat.emitted_radiance());
+        }
+      }
+      if (!emit.empty())
+        light_pos = emit.center() - Vec3f(0, 0.01f * scene.bounds().diagonal().y, 0);
+      light_rgb = Rgb(static_cast<float>(std::max(1.0, power) / (4 * kPi)));
+      for (auto& mat : point_scene.materials) mat.emission = Rgb(0.f);
+      Light l;
+      l.type = Light::Type::Point;
+      l.position = light_pos;
+      l.intensity = light_rgb;
+      point_scene.lights.push_back(l);
+    }
+    const CameraDesc& cd = scene.cameras.at(0);
+    Vec3f eye = cd.world_from_camera.point(Vec3f(0.f));
+    Vec3f at = eye + cd.world_from_camera.vector({0, 0, -1});
+    Vec3f up = cd.world_from_camera.vector({0, 1, 0});
+    std::string base = format(
+        "{} -i {} --vp {} {} {} --vi {} {} {} --vu {} {} {} --fov {} --size {} {} "
+        "--max-path-length {} --threads {} "
+        "--pointlight {} {} {} {} {} {}",
+        o.embree_pathtracer, (dir / "scene.obj").string(), eye.x, eye.y, eye.z, at.x, at.y, at.z,
+        up.x, up.y, up.z, cd.fov_y_deg, o.width, o.height, o.max_depth, o.threads, light_pos.x,
+        light_pos.y, light_pos.z, light_rgb.x, light_rgb.y, light_rgb.z);
+    // Start-up (scene load, BVH) is measured with 1 spp and subtracted.
+    double t1 = time_command(base + " --spp 1 -o " + (dir / "one.ppm").string());
+    double tn = time_command(base + format(" --spp {} -o ", o.spp) + (dir / "many.ppm").string());
+    EmbreeScene point_accel(point_scene);
+    LightSet point_lights(point_scene);
+    RenderTiming ours_point = time_render(point_scene, point_accel, point_lights, camera, pt, o);
+    const double pixels_spp = static_cast<double>(o.width) * o.height * o.spp;
+    std::printf(
+        "Embree's tutorial path tracer (%s, OBJ export, point light, max path length %d):\n",
+        o.embree_pathtracer.c_str(), o.max_depth);
+    if (t1 < 0 || tn < 0) {
+      std::printf("  could not run '%s' (install embree-tools)\n", o.embree_pathtracer.c_str());
+    } else {
+      double per = std::max(1e-9, tn - t1) / (pixels_spp - static_cast<double>(o.width) * o.height);
+      std::printf(
+          "  embree pathtracer: %.3f s for %d spp (%.3f s start-up and 1 spp); %.1f ns per sample "
+          "per pixel\n",
+          tn, o.spp, t1, per * 1e9);
+      std::printf(
+          "  nrlab path tracer: %.3f s for %d spp (same point light);        %.1f ns per sample "
+          "per pixel\n",
+          ours_point.seconds, o.spp, ours_point.seconds / pixels_spp * 1e9);
+      std::printf(
+          "  nrlab path tracer: %.3f s for %d spp (the scene's area light);  %.1f ns per sample "
+          "per pixel\n",
+          analyzed.seconds, o.spp, analyzed.seconds / pixels_spp * 1e9);
+      std::printf("  ratio of time per sample per pixel, nrlab / embree (point light): %.2f\n",
+                  ours_point.seconds / pixels_spp / per);
+    }
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+  set_num_threads(saved_threads);
+  set_log_level(LogLevel::Info);
+  return 0;
+}
+
+}  // namespace nrlab

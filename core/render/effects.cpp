@@ -92,7 +92,8 @@ Effects analyze_effects(const Scene& scene, int max_depth) {
     bool smooth = m.roughness < kSmoothRoughness && !m.roughness_texture.valid();
     switch (m.type) {
       case MaterialType::Diffuse:
-        diffuse.push_back(n);
+        // A black diffuse surface (a pure emitter) scatters nothing.
+        if (max_component(m.base_color) > 0 || m.base_color_texture.valid()) diffuse.push_back(n);
         break;
       case MaterialType::Phong:
       case MaterialType::BlinnPhong:

@@ -44,6 +44,12 @@ foreach(src IN LISTS NRLAB_TEST_SOURCES)
   add_executable(${target} ${src})
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_link_libraries(${target} PRIVATE ${libs} GTest::gtest_main nrlab_warnings)
+  if(top STREQUAL "neural")
+    # LibTorch's headers cost ~20 s per translation unit: reuse the library's precompiled one.
+    # The header was compiled with the library's -fPIC; GCC rejects it under -fPIE.
+    target_precompile_headers(${target} REUSE_FROM nrlab_neural)
+    target_compile_options(${target} PRIVATE -fPIC)
+  endif()
   gtest_discover_tests(${target}
     DISCOVERY_MODE PRE_TEST
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR}

@@ -1,0 +1,59 @@
+// Input encodings (tiny-cuda-nn's Encoding, nerfstudio's field_components/encodings.py): a
+// module mapping [N, in_dims] float32 inputs to [N, out_dim()] float32 features. Every method
+// builds its encodings through create_encoding(), so one implementation serves NeRF, SDF,
+// NRC, NIV and image fitting; an encoding's out_dim() sizes the network that follows it.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "core/base/registry.h"
+#include "core/config/config.h"
+
+namespace nrlab::neural {
+
+class Encoding : public torch::nn::Module {
+ public:
+  /// Dimension of the input points.
+  virtual int in_dims() const = 0;
+  /// Number of output features per point.
+  virtual int out_dim() const = 0;
+  /// x: [N, in_dims()] float32 (CPU) -> [N, out_dim()] float32; differentiable with respect to
+  /// x and to the encoding's parameters (if any).
+  virtual torch::Tensor forward(const torch::Tensor& x) = 0;
+  /// One line: the type and its hyperparameters ("hashgrid(L=16, F=2, T=2^19, ...)").
+  virtual std::string to_string() const = 0;
+  /// Parameters that are grid tables: optimizers skip L2 regularization for them and may
+  /// update them sparsely (rows with zero gradient stay put). Default: none.
+  virtual std::vector<torch::Tensor> grid_parameters() { return {}; }
+  /// The range of inputs the encoding is designed for, per dimension (documentation and
+  /// checks): e.g. [0, 1] for grids, unbounded for frequency encodings.
+  virtual std::string input_domain() const { return "any real"; }
+};
+
+using EncodingPtr = std::shared_ptr<Encoding>;
+
+/// Factories take the encoding's config map (its `type` key already read) and the input
+/// dimension given by the caller.
+using EncodingRegistry = Registry<EncodingPtr(const Config& cfg, int in_dims)>;
+
+/// Every built-in encoding, by `type` name (registered on first use).
+const EncodingRegistry& encodings();
+
+/// Builds the encoding described by `cfg` (a map with `type` and that type's keys) for inputs
+/// of `in_dims` dimensions. ConfigError (file:line) for an unknown type or a bad value.
+EncodingPtr create_encoding(const Config& cfg, int in_dims);
+
+// Registration, one function per file (called by encodings() on first use).
+void register_identity_encoding(EncodingRegistry& r);
+void register_frequency_encoding(EncodingRegistry& r);
+void register_spherical_harmonics_encoding(EncodingRegistry& r);
+void register_oneblob_encoding(EncodingRegistry& r);
+void register_triangle_wave_encoding(EncodingRegistry& r);
+void register_composite_encoding(EncodingRegistry& r);
+void register_hashgrid_encoding(EncodingRegistry& r);
+
+}  // namespace nrlab::neural

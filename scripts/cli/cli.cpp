@@ -96,6 +96,7 @@ const CommandRegistry& commands() {
     register_render_command(r);
     register_info_command(r);
     register_bench_command(r);
+    register_train_command(r);
     return r;
   }();
   return registry;

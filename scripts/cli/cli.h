@@ -62,5 +62,6 @@ void apply_common_options(const Args& args);
 void register_render_command(CommandRegistry& r);
 void register_info_command(CommandRegistry& r);
 void register_bench_command(CommandRegistry& r);
+void register_train_command(CommandRegistry& r);
 
 }  // namespace nrlab::cli

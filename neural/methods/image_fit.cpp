@@ -1,0 +1,227 @@
+// image_fit: fit an image with a 2D encoding (a hash grid) and an MLP, instant-ngp's gigapixel
+// task at small scale. Training samples random continuous positions in [0, 1]^2 with bilinearly
+// interpolated targets; evaluation predicts every pixel centre and compares with the image.
+//
+// Colour space: with fit_space `display` (the default) the network fits the values an image
+// viewer shows (PNG/JPEG as stored, HDR/EXR as clamped sRGB), so the loss is the evaluation
+// metric's own space; with `linear` it fits linear values and evaluation converts to sRGB.
+#include <algorithm>
+#include <cmath>
+
+#include "core/base/error.h"
+#include "core/base/fs.h"
+#include "core/base/log.h"
+#include "core/base/parallel.h"
+#include "core/image/color.h"
+#include "core/image/error_map.h"
+#include "core/image/image_io.h"
+#include "core/image/metrics.h"
+#include "core/image/test_pattern.h"
+#include "neural/encoding/encoding.h"
+#include "neural/interop.h"
+#include "neural/loss/loss.h"
+#include "neural/network/mlp.h"
+#include "neural/train/method.h"
+
+namespace nrlab::neural {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/// Encoding followed by an MLP: [N, 2] positions in [0, 1]^2 -> [N, 3] colours.
+class FieldModel : public torch::nn::Module {
+ public:
+  FieldModel(EncodingPtr encoding, std::shared_ptr<Mlp> mlp)
+      : m_encoding(register_module("encoding", std::move(encoding))),
+        m_mlp(register_module("network", std::move(mlp))) {}
+  torch::Tensor forward(const torch::Tensor& x) { return m_mlp->forward(m_encoding->forward(x)); }
+  Encoding& encoding() { return *m_encoding; }
+  Mlp& mlp() { return *m_mlp; }
+
+ private:
+  EncodingPtr m_encoding;
+  std::shared_ptr<Mlp> m_mlp;
+};
+
+/// The image named by data.image: a file, or builtin:PATTERN generated at data.resolution.
+Image load_target(const Config& data, bool& ldr, std::string& description) {
+  const std::string spec = data.require<std::string>("image");
+  if (spec.rfind("builtin:", 0) == 0) {
+    auto res = data.get<std::array<int, 2>>("resolution", {1024, 1024});
+    if (res[0] < 1 || res[1] < 1 || res[0] > 16384 || res[1] > 16384)
+      data.fail("resolution", "must be two integers in [1, 16384]");
+    ldr = true;
+    description = format("{} {}x{}", spec, res[0], res[1]);
+    try {
+      return make_test_pattern(spec.substr(8), res[0], res[1]);
+    } catch (const InputError& e) {
+      data.fail("image", e.what());
+    }
+  }
+  const fs::path file = data.require_path("image");
+  ldr = is_ldr(image_format_for_path(file));
+  // LDR files are fitted as stored (display values); HDR files hold linear values.
+  ReadOptions ro;
+  ro.ldr_encoding = LdrEncoding::Raw;
+  Image img = read_image(file, ro);
+  if (!img.all_finite())
+    throw InputError(file.string(), "the image contains NaN or infinite values");
+  description = format("{} {}x{}", file.filename().string(), img.width(), img.height());
+  return img.with_channels(3);
+}
+
+class ImageFit final : public Method {
+ public:
+  explicit ImageFit(const Config& cfg) {
+    Config data = cfg.child("data");
+    bool ldr = true;
+    Image img = load_target(data, ldr, m_description);
+    const std::string space = data.get_choice("fit_space", "display", {"display", "linear"});
+    m_fit_linear = space == "linear";
+    // Convert to the space the network fits.
+    for (float& v : img.values()) {
+      if (m_fit_linear && ldr) v = srgb_to_linear(v);
+      else if (!m_fit_linear && !ldr) v = linear_to_srgb(std::clamp(v, 0.f, 1.f));
+    }
+    m_target = std::move(img);
+
+    m_batch = cfg.child("train").get<int64_t>("batch_size", 1 << 16);
+    if (m_batch < 1 || m_batch > (1 << 24))
+      cfg.child("train").fail("batch_size", "must be in [1, 2^24]");
+    Config model = cfg.child("model");
+    EncodingPtr enc = create_encoding(model.child("encoding").as_root("encoding"), 2);
+    auto mlp = create_mlp(model.child("network").as_root("network"), enc->out_dim(), 3);
+    m_model = std::make_shared<FieldModel>(std::move(enc), std::move(mlp));
+    m_loss = create_loss(cfg.child("loss").as_root("loss"));
+    Config eval = cfg.child("eval");
+    m_eval_chunk = eval.get<int64_t>("chunk", 1 << 16);
+    if (m_eval_chunk < 1) eval.fail("chunk", "must be >= 1");
+  }
+
+  std::string to_string() const override {
+    return format("image_fit({}, {}, {}, {} parameters, loss {})", m_description,
+                  m_model->encoding().to_string(), m_model->mlp().to_string(), n_params(),
+                  m_loss->to_string());
+  }
+  torch::nn::Module& model() override { return *m_model; }
+  int64_t batch_size() const override { return m_batch; }
+
+  std::vector<ParamGroup> parameter_groups() override {
+    ParamGroup grid{"grid", m_model->encoding().grid_parameters(), true};
+    ParamGroup net{"network", {}, false};
+    for (const auto& p : m_model->parameters()) {
+      bool in_grid = false;
+      for (const auto& g : grid.params) in_grid |= g.is_same(p);
+      if (!in_grid) net.params.push_back(p);
+    }
+    std::vector<ParamGroup> groups;
+    if (!grid.params.empty()) groups.push_back(std::move(grid));
+    groups.push_back(std::move(net));
+    return groups;
+  }
+
+  StepOutput train_step(int64_t, Pcg32& rng) override {
+    torch::Tensor x = torch::empty({m_batch, 2}, torch::kFloat32);
+    torch::Tensor y = torch::empty({m_batch, 3}, torch::kFloat32);
+    float* xp = x.data_ptr<float>();
+    for (int64_t i = 0; i < 2 * m_batch; ++i) xp[i] = rng.next_float();
+    bilinear_targets(xp, y.data_ptr<float>(), m_batch);
+    return {m_loss->forward(m_model->forward(x), y), {}};
+  }
+
+  EvalOutput evaluate(const fs::path& out_dir) override {
+    const int w = m_target.width(), h = m_target.height();
+    const int64_t n = static_cast<int64_t>(w) * h;
+    Image pred(w, h, 3);
+    for (int64_t start = 0; start < n; start += m_eval_chunk) {
+      const int64_t count = std::min(m_eval_chunk, n - start);
+      torch::Tensor x = torch::empty({count, 2}, torch::kFloat32);
+      float* xp = x.data_ptr<float>();
+      for (int64_t i = 0; i < count; ++i) {
+        const int64_t p = start + i;
+        xp[2 * i] = (static_cast<float>(p % w) + 0.5f) / static_cast<float>(w);
+        xp[2 * i + 1] = (static_cast<float>(p / w) + 0.5f) / static_cast<float>(h);
+      }
+      torch::Tensor y = m_model->forward(x).contiguous();
+      std::memcpy(pred.data() + 3 * start, y.data_ptr<float>(),
+                  static_cast<size_t>(count) * 3 * sizeof(float));
+    }
+    // Metrics in display space ([0, 1] sRGB values), the pinned evaluation protocol.
+    Image pred_display = to_display_space(pred), ref_display = to_display_space(m_target);
+    EvalOutput out;
+    out.metrics.emplace_back("psnr", psnr(pred_display, ref_display, 1.0));
+    out.metrics.emplace_back("ssim", ssim(pred_display, ref_display));
+    out.metrics.emplace_back("mse", mse(pred_display, ref_display));
+    if (!out_dir.empty()) {
+      WriteOptions raw;
+      raw.ldr_encoding = LdrEncoding::Raw;
+      write_image(out_dir / "reconstruction.png", pred_display, raw);
+      out.files.emplace_back("reconstruction", "reconstruction.png");
+      write_image(out_dir / "reference.png", ref_display, raw);
+      out.files.emplace_back("reference", "reference.png");
+      ErrorMap em = nrlab::error_map(pred_display, ref_display);
+      write_image(out_dir / "error_map.png", em.image);  // a linear-RGB colour map
+      out.files.emplace_back("error_map", "error_map.png");
+    }
+    return out;
+  }
+
+ private:
+  int64_t n_params() const {
+    int64_t n = 0;
+    for (const auto& p : m_model->parameters()) n += p.numel();
+    return n;
+  }
+
+  /// [0, 1] display values of an image in the fitted space (clamped).
+  Image to_display_space(const Image& img) const {
+    Image out = img;
+    for (float& v : out.values())
+      v = std::clamp(m_fit_linear ? linear_to_srgb(std::max(v, 0.f)) : v, 0.f, 1.f);
+    return out;
+  }
+
+  /// Targets at continuous positions: pixel centres at (i + 0.5) / width, clamped at borders.
+  void bilinear_targets(const float* x, float* y, int64_t n) const {
+    const int w = m_target.width(), h = m_target.height();
+    const float* img = m_target.data();
+    parallel_for(n, 4096, [&](int64_t begin, int64_t end, int) {
+      for (int64_t i = begin; i < end; ++i) {
+        const float fx = x[2 * i] * static_cast<float>(w) - 0.5f;
+        const float fy = x[2 * i + 1] * static_cast<float>(h) - 0.5f;
+        const float x0f = std::floor(fx), y0f = std::floor(fy);
+        const float tx = fx - x0f, ty = fy - y0f;
+        const int x0 = std::clamp(static_cast<int>(x0f), 0, w - 1);
+        const int x1 = std::clamp(static_cast<int>(x0f) + 1, 0, w - 1);
+        const int y0 = std::clamp(static_cast<int>(y0f), 0, h - 1);
+        const int y1 = std::clamp(static_cast<int>(y0f) + 1, 0, h - 1);
+        for (int c = 0; c < 3; ++c) {
+          auto at = [&](int px, int py) {
+            return img[(static_cast<size_t>(py) * static_cast<size_t>(w) + static_cast<size_t>(px)) * 3 + c];
+          };
+          const float top = at(x0, y0) * (1 - tx) + at(x1, y0) * tx;
+          const float bottom = at(x0, y1) * (1 - tx) + at(x1, y1) * tx;
+          y[3 * i + c] = top * (1 - ty) + bottom * ty;
+        }
+      }
+    });
+  }
+
+  Image m_target;
+  bool m_fit_linear = false;
+  std::string m_description;
+  int64_t m_batch = 1 << 16;
+  int64_t m_eval_chunk = 1 << 16;
+  std::shared_ptr<FieldModel> m_model;
+  std::shared_ptr<Loss> m_loss;
+};
+
+}  // namespace
+
+void register_image_fit_method(MethodRegistry& r) {
+  r.add("image_fit", "fit an image with an encoding (hash grid) and an MLP",
+        [](const Config& cfg) -> std::unique_ptr<Method> { return std::make_unique<ImageFit>(cfg); });
+}
+
+}  // namespace nrlab::neural

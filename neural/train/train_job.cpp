@@ -1,0 +1,181 @@
+#include "neural/train/train_job.h"
+
+#include <fstream>
+#include <sstream>
+
+#include "core/base/error.h"
+#include "core/base/fs.h"
+#include "core/base/log.h"
+#include "core/base/parallel.h"
+#include "core/base/stats.h"
+#include "core/run/run_dir.h"
+#include "neural/runtime.h"
+#include "neural/train/trainer.h"
+
+namespace nrlab::neural {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Setup {
+  std::unique_ptr<Trainer> trainer;
+  std::string name;
+};
+
+/// Reads everything: threads, seed, the method (data, model, loss), optimizer, schedule, EMA,
+/// output. Nothing is written.
+Setup prepare(const Config& cfg, const std::string& name_in) {
+  const int threads = cfg.get<int>("threads", 0);
+  if (threads < 0) cfg.fail("threads", "must be >= 0 (0 = all cores)");
+  init_runtime();            // LibTorch joins the thread setting (idempotent)
+  set_num_threads(threads);  // LibTorch, OpenMP and Embree through the thread hooks
+  const auto seed = cfg.get<uint64_t>("seed", 0);
+  torch::manual_seed(seed);
+  Setup s;
+  // The command line passes the config file's name unless output.name is set.
+  const std::string cfg_name = cfg.child("output").get<std::string>("name", "train");
+  s.name = name_in.empty() ? cfg_name : name_in;
+  std::unique_ptr<Method> method;
+  {
+    ScopedTimer t("setup");
+    method = create_method(cfg);
+  }
+  s.trainer = std::make_unique<Trainer>(cfg, std::move(method), seed);
+  cfg.check_unused();
+  return s;
+}
+
+Json scalars_json(const Scalars& v) {
+  Json o = Json::object();
+  for (const auto& [k, x] : v) o.set(k, x);
+  return o;
+}
+
+Json summary_for(Trainer& t, const EvalOutput& e, double wall, const std::string& status,
+                 const std::string& error) {
+  Json s = make_summary("train", status, wall, error);
+  s.set("method", t.method().to_string());
+  s.set("optimizer", t.optimizer().to_string());
+  s.set("schedule", t.schedule().to_string());
+  s.set("steps", t.state().step);
+  s.set("train_seconds", t.state().seconds);
+  s.set("skipped_steps", t.state().skipped_steps);
+  s.set("final_loss", t.state().last_loss);
+  s.set("batch_size", t.method().batch_size());
+  s.set("metrics", scalars_json(e.metrics));
+  return s;
+}
+
+void print_metrics(const EvalOutput& e) {
+  std::string line;
+  for (const auto& [k, v] : e.metrics) line += format("{}{} {:.4f}", line.empty() ? "" : ", ", k, v);
+  log_info("evaluation: {}", line);
+}
+
+TrainJobResult train_into(RunDir& run, Setup& s, Stopwatch& wall) {
+  Trainer& t = *s.trainer;
+  log_info("training {} with {}, {}, {} threads, up to {} steps{}", t.method().to_string(),
+           t.optimizer().to_string(), t.schedule().to_string(), num_threads(), t.options().max_steps,
+           t.options().max_seconds > 0 ? format(" or {} s", t.options().max_seconds) : "");
+  try {
+    EvalOutput e = t.train(run.path());
+    print_metrics(e);
+    for (const auto& [kind, file] : e.files) run.add_output(kind, file);
+    run.add_output("metrics", "metrics.jsonl");
+    run.add_output("checkpoint", fs::relative(Trainer::latest_checkpoint(run.path()), run.path()).string());
+    Json summary = summary_for(t, e, wall.seconds(), "ok", "");
+    write_summary(run, summary);
+    return {run.path(), summary};
+  } catch (const std::exception& ex) {
+    Json summary = summary_for(t, {}, wall.seconds(), "failed", ex.what());
+    write_summary(run, summary);
+    if (dynamic_cast<const TrainingDiverged*>(&ex))
+      throw InputError((run.path() / "summary.json").string(), ex.what());
+    throw;
+  }
+}
+
+/// Drops the lines of metrics.jsonl written after `step` (an interrupted run wrote lines past
+/// its last checkpoint; the resumed run writes them again).
+void truncate_metrics(const fs::path& file, int64_t step) {
+  if (!fs::exists(file)) return;
+  std::ifstream in(file);
+  std::string line, kept;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    Json j = Json::parse(line, file.string());
+    if (j.at("step").as_int() <= step) kept += line + "\n";
+  }
+  write_file_atomic(file, kept);
+}
+
+}  // namespace
+
+TrainJobResult run_train_job(const Config& cfg, const fs::path& out, const std::string& name) {
+  Stopwatch wall;
+  reset_stats();
+  Setup s = prepare(cfg, name);
+  RunDir run = RunDir::create("train", s.name, out);
+  // A re-used output folder starts from scratch: old metrics or checkpoints would mix in.
+  fs::remove(run / "metrics.jsonl");
+  fs::remove_all(run / "checkpoints");
+  run.write_config(cfg);
+  return train_into(run, s, wall);
+}
+
+TrainJobResult resume_train_job(const fs::path& run_dir, const std::vector<std::string>& overrides) {
+  Stopwatch wall;
+  reset_stats();
+  const fs::path config_file = run_dir / "config.yaml";
+  if (!fs::exists(config_file))
+    throw InputError(run_dir.string(), "not a training run folder (no config.yaml)");
+  Config cfg = Config::load(config_file, "train");
+  cfg.apply_overrides(overrides);
+  Setup s = prepare(cfg, run_dir.filename().string());
+  const fs::path ckpt = Trainer::latest_checkpoint(run_dir);
+  if (ckpt.empty())
+    throw InputError(run_dir.string(), "has no checkpoint to resume from (checkpoints/step_*.pt)");
+  s.trainer->load_checkpoint(ckpt);
+  log_info("resuming {} from step {} ({:.1f} s of training)", run_dir.string(),
+           s.trainer->state().step, s.trainer->state().seconds);
+  truncate_metrics(run_dir / "metrics.jsonl", s.trainer->state().step);
+  RunDir run = RunDir::create("train", s.name, run_dir);
+  run.write_config(cfg);
+  return train_into(run, s, wall);
+}
+
+TrainJobResult run_eval_job(const fs::path& run_dir, const fs::path& checkpoint_in,
+                            const fs::path& out_in) {
+  Stopwatch wall;
+  reset_stats();
+  const fs::path config_file = run_dir / "config.yaml";
+  if (!fs::exists(config_file))
+    throw InputError(run_dir.string(), "not a training run folder (no config.yaml)");
+  Config cfg = Config::load(config_file, "train");
+  Setup s = prepare(cfg, "eval");
+  const fs::path ckpt = checkpoint_in.empty() ? Trainer::latest_checkpoint(run_dir) : checkpoint_in;
+  if (ckpt.empty()) throw InputError(run_dir.string(), "has no checkpoint (checkpoints/step_*.pt)");
+  s.trainer->load_checkpoint(ckpt, /*model_only=*/true);
+  const fs::path out = out_in.empty() ? run_dir / "eval" : out_in;
+  RunDir run = RunDir::create("eval", "eval", out);
+  EvalOutput e;
+  {
+    ScopedTimer t("evaluate");
+    e = s.trainer->evaluate(run.path());
+  }
+  print_metrics(e);
+  for (const auto& [kind, file] : e.files) run.add_output(kind, file);
+  Json metrics = scalars_json(e.metrics);
+  metrics.set("step", s.trainer->state().step);
+  metrics.set("train_seconds", s.trainer->state().seconds);
+  metrics.set("checkpoint", fs::absolute(ckpt).lexically_normal().string());
+  write_file_atomic(run / "eval.json", metrics.dump(2) + "\n");
+  run.add_output("metrics", "eval.json");
+  Json summary = summary_for(*s.trainer, e, wall.seconds(), "ok", "");
+  summary.set("command", "eval");
+  write_summary(run, summary);
+  return {run.path(), summary};
+}
+
+}  // namespace nrlab::neural

@@ -1,0 +1,35 @@
+// `nrlab train` and `nrlab eval` as library functions, so tests run them in-process.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/base/json.h"
+#include "core/config/config.h"
+
+namespace nrlab::neural {
+
+struct TrainJobResult {
+  std::filesystem::path run_dir;
+  Json summary;
+};
+
+/// Trains the method of `cfg` (schema `train`). Every key is read and validated before the run
+/// folder is created. Writes config.yaml, metrics.jsonl, checkpoints/, the method's evaluation
+/// outputs and summary.json (status "failed" with the error when training diverges or fails).
+TrainJobResult run_train_job(const Config& cfg, const std::filesystem::path& out,
+                             const std::string& name);
+
+/// Continues the run in `run_dir` from its newest checkpoint, with its config.yaml plus
+/// `overrides` (e.g. train.max_steps=2000). metrics.jsonl keeps the lines up to the checkpoint.
+TrainJobResult resume_train_job(const std::filesystem::path& run_dir,
+                                const std::vector<std::string>& overrides);
+
+/// Re-evaluates a run: loads `checkpoint` (default: the newest) and writes the method's
+/// evaluation outputs and eval.json into `out` (default: RUN_DIR/eval).
+TrainJobResult run_eval_job(const std::filesystem::path& run_dir,
+                            const std::filesystem::path& checkpoint,
+                            const std::filesystem::path& out);
+
+}  // namespace nrlab::neural

@@ -1,0 +1,259 @@
+#include "neural/train/trainer.h"
+
+#include <cmath>
+#include <fstream>
+
+#include "core/base/error.h"
+#include "core/base/fs.h"
+#include "core/base/log.h"
+#include "core/base/progress.h"
+#include "core/base/stats.h"
+
+namespace nrlab::neural {
+
+namespace fs = std::filesystem;
+
+TrainOptions TrainOptions::from_config(const Config& cfg) {
+  TrainOptions o;
+  o.max_steps = cfg.get<int64_t>("max_steps", o.max_steps);
+  if (o.max_steps < 1) cfg.fail("max_steps", "must be >= 1");
+  o.max_seconds = cfg.get<double>("max_seconds", o.max_seconds);
+  if (!(o.max_seconds >= 0)) cfg.fail("max_seconds", "must be >= 0 (0 = no time limit)");
+  o.log_every = cfg.get<int64_t>("log_every", o.log_every);
+  if (o.log_every < 1) cfg.fail("log_every", "must be >= 1");
+  o.eval_every_steps = cfg.get<int64_t>("eval_every_steps", o.eval_every_steps);
+  if (o.eval_every_steps < 0) cfg.fail("eval_every_steps", "must be >= 0 (0 = off)");
+  o.eval_every_seconds = cfg.get<double>("eval_every_seconds", o.eval_every_seconds);
+  if (!(o.eval_every_seconds >= 0)) cfg.fail("eval_every_seconds", "must be >= 0 (0 = off)");
+  o.checkpoint_every_steps = cfg.get<int64_t>("checkpoint_every_steps", o.checkpoint_every_steps);
+  if (o.checkpoint_every_steps < 0) cfg.fail("checkpoint_every_steps", "must be >= 0");
+  o.keep_checkpoints = cfg.get<int>("keep_checkpoints", o.keep_checkpoints);
+  if (o.keep_checkpoints < 1) cfg.fail("keep_checkpoints", "must be >= 1");
+  o.max_consecutive_nan = cfg.get<int>("max_consecutive_nan", o.max_consecutive_nan);
+  if (o.max_consecutive_nan < 1) cfg.fail("max_consecutive_nan", "must be >= 1");
+  o.progress = cfg.get<bool>("progress", o.progress);
+  return o;
+}
+
+Trainer::Trainer(const Config& cfg, std::unique_ptr<Method> method, uint64_t seed)
+    : m_method(std::move(method)), m_seed(seed) {
+  m_options = TrainOptions::from_config(cfg.child("train"));
+  m_groups = m_method->parameter_groups();
+  m_optimizer = create_optimizer(cfg.child("optimizer"), m_groups);
+  m_schedule = LrSchedule::from_config(cfg.child("schedule"), m_options.max_steps);
+  Config ema_cfg = cfg.child("ema");
+  const double decay = ema_cfg.get<double>("decay", 0.0);
+  if (!(decay >= 0 && decay < 1)) ema_cfg.fail("decay", "must be in [0, 1) (0 = no EMA)");
+  std::vector<torch::Tensor> all;
+  for (const auto& g : m_groups) all.insert(all.end(), g.params.begin(), g.params.end());
+  m_ema = std::make_unique<Ema>(all, decay);
+}
+
+bool Trainer::step() {
+  const int64_t step = m_state.step++;
+  // Batch `step` comes from its own stream: independent of what happened before.
+  Pcg32 rng(m_seed, static_cast<uint64_t>(step));
+  m_optimizer->zero_grad();
+  StepOutput out = m_method->train_step(step, rng);
+  const double loss = out.loss.item<double>();
+  bool ok = std::isfinite(loss);
+  if (ok) {
+    out.loss.backward();
+    ok = gradients_finite(m_groups);
+  }
+  if (!ok) {
+    ++m_state.skipped_steps;
+    counter("train.skipped_steps").add(1);
+    if (++m_state.consecutive_skips >= m_options.max_consecutive_nan)
+      throw TrainingDiverged(format(
+          "training stopped at step {}: {} steps in a row had a non-finite loss or gradient"
+          " ({} skipped in total); lower the learning rate or check the data for NaN",
+          step, m_state.consecutive_skips, m_state.skipped_steps));
+    log_warn("step {}: non-finite {} skipped", step, std::isfinite(loss) ? "gradient" : "loss");
+    m_optimizer->zero_grad();
+    return false;
+  }
+  m_state.consecutive_skips = 0;
+  m_state.last_loss = loss;
+  m_optimizer->step(m_schedule.factor(step));
+  m_ema->update();
+  m_method->after_step(step);
+  return true;
+}
+
+EvalOutput Trainer::evaluate(const fs::path& out_dir) {
+  torch::NoGradGuard no_grad;
+  EmaScope ema(m_ema.get());
+  return m_method->evaluate(out_dir);
+}
+
+void Trainer::write_metrics_line(const Json& line) {
+  std::ofstream f(m_metrics_path, std::ios::app);
+  f << line.dump() << '\n';
+  if (!f) throw InputError(m_metrics_path.string(), "could not append to the metrics file");
+}
+
+namespace {
+
+Json eval_line(const EvalOutput& e, const TrainState& s, double wall) {
+  Json line = Json::object();
+  line.set("kind", "eval");
+  line.set("step", s.step);
+  line.set("seconds", s.seconds);
+  line.set("wall_seconds", wall);
+  for (const auto& [k, v] : e.metrics) line.set(k, v);
+  return line;
+}
+
+std::string metric_text(const EvalOutput& e, const std::string& name) {
+  for (const auto& [k, v] : e.metrics)
+    if (k == name) return format("{} {:.2f}", k, v);
+  return "";
+}
+
+}  // namespace
+
+EvalOutput Trainer::train(const fs::path& run_dir) {
+  fs::create_directories(run_dir);
+  m_metrics_path = run_dir / "metrics.jsonl";
+  const fs::path ckpt_dir = run_dir / "checkpoints";
+  Stopwatch wall;
+  const TrainOptions& o = m_options;
+  const int64_t first = m_state.step;
+  const double first_seconds = m_state.seconds;
+  ProgressBar bar("train", o.max_steps, "steps",
+                  o.progress ? ProgressBar::Mode::Auto : ProgressBar::Mode::Silent);
+  bar.update(first);
+  double next_eval_seconds =
+      o.eval_every_seconds > 0
+          ? (std::floor(m_state.seconds / o.eval_every_seconds) + 1) * o.eval_every_seconds
+          : 0;
+  std::string last_metric;
+  while (m_state.step < o.max_steps && (o.max_seconds <= 0 || m_state.seconds < o.max_seconds)) {
+    Stopwatch step_time;
+    step();
+    m_state.seconds += step_time.seconds();
+    bar.update(1);
+    const int64_t s = m_state.step;
+    if (s % o.log_every == 0 || s == o.max_steps) {
+      Json line = Json::object();
+      line.set("kind", "train");
+      line.set("step", s);
+      line.set("seconds", m_state.seconds);
+      line.set("wall_seconds", wall.seconds());
+      line.set("loss", m_state.last_loss);
+      line.set("lr", m_optimizer->base_lr() * m_schedule.factor(s - 1));
+      line.set("samples_per_second",
+               static_cast<double>(m_method->batch_size()) * static_cast<double>(s - first) /
+                   std::max(1e-9, m_state.seconds - first_seconds));
+      line.set("skipped_steps", m_state.skipped_steps);
+      write_metrics_line(line);
+      bar.set_postfix(format("loss {:.4g}{}{}", m_state.last_loss, last_metric.empty() ? "" : ", ",
+                             last_metric));
+    }
+    const bool eval_by_steps = o.eval_every_steps > 0 && s % o.eval_every_steps == 0;
+    const bool eval_by_time = o.eval_every_seconds > 0 && m_state.seconds >= next_eval_seconds;
+    if ((eval_by_steps || eval_by_time) && s < o.max_steps) {
+      EvalOutput e = evaluate({});
+      write_metrics_line(eval_line(e, m_state, wall.seconds()));
+      last_metric = metric_text(e, m_method->primary_metric());
+      while (o.eval_every_seconds > 0 && next_eval_seconds <= m_state.seconds)
+        next_eval_seconds += o.eval_every_seconds;
+    }
+    if (o.checkpoint_every_steps > 0 && s % o.checkpoint_every_steps == 0 && s < o.max_steps) {
+      save_checkpoint(ckpt_dir / format("step_{:09d}.pt", s));
+      prune_checkpoints(ckpt_dir);
+    }
+  }
+  bar.done();
+  save_checkpoint(ckpt_dir / format("step_{:09d}.pt", m_state.step));
+  prune_checkpoints(ckpt_dir);
+  EvalOutput final_eval = evaluate(run_dir);
+  write_metrics_line(eval_line(final_eval, m_state, wall.seconds()));
+  return final_eval;
+}
+
+// --- Checkpoints ----------------------------------------------------------------------------
+
+void Trainer::save_checkpoint(const fs::path& file) const {
+  ScopedTimer timer("checkpoint");
+  torch::serialize::OutputArchive ar;
+  for (const auto& p : m_method->model().named_parameters()) ar.write("model." + p.key(), p.value());
+  for (const auto& b : m_method->model().named_buffers())
+    ar.write("buffer." + b.key(), b.value(), /*is_buffer=*/true);
+  for (const auto& [k, t] : m_optimizer->state()) ar.write("optim." + k, t);
+  for (size_t i = 0; i < m_ema->shadows().size(); ++i)
+    ar.write(format("ema.{}", i), m_ema->shadows()[i]);
+  ar.write("state.step", torch::tensor({m_state.step}, torch::kInt64));
+  ar.write("state.seconds", torch::tensor({m_state.seconds}, torch::kFloat64));
+  ar.write("state.skipped_steps", torch::tensor({m_state.skipped_steps}, torch::kInt64));
+  ar.write("state.last_loss", torch::tensor({m_state.last_loss}, torch::kFloat64));
+  fs::create_directories(file.parent_path());
+  AtomicFile out(file);
+  ar.save_to(out.temp_path().string());
+  out.commit();
+}
+
+void Trainer::load_checkpoint(const fs::path& file, bool model_only) {
+  require_file(file, "checkpoint");
+  torch::serialize::InputArchive ar;
+  try {
+    ar.load_from(file.string());
+  } catch (const c10::Error& e) {
+    throw InputError(file.string(), "not a readable nrlab checkpoint (corrupt or truncated?)");
+  }
+  auto read = [&](const std::string& key) {
+    torch::Tensor t;
+    if (!ar.try_read(key, t))
+      throw InputError(file.string(), format("the checkpoint has no '{}': it was written by another"
+                                             " method or model configuration", key));
+    return t;
+  };
+  auto assign = [&](torch::Tensor dst, const std::string& key) {
+    torch::Tensor src = read(key);
+    if (src.sizes() != dst.sizes())
+      throw InputError(file.string(),
+                       format("'{}' has shape {} in the checkpoint but {} in this model (another"
+                              " configuration?)", key, src.sizes(), dst.sizes()));
+    torch::NoGradGuard no_grad;
+    dst.copy_(src);
+  };
+  for (const auto& p : m_method->model().named_parameters()) assign(p.value(), "model." + p.key());
+  for (const auto& b : m_method->model().named_buffers()) assign(b.value(), "buffer." + b.key());
+  for (size_t i = 0; i < m_ema->shadows().size(); ++i)
+    assign(m_ema->shadows()[i], format("ema.{}", i));
+  m_state.step = read("state.step").item<int64_t>();
+  m_state.seconds = read("state.seconds").item<double>();
+  m_state.skipped_steps = read("state.skipped_steps").item<int64_t>();
+  m_state.last_loss = read("state.last_loss").item<double>();
+  if (model_only) return;
+  std::vector<std::pair<std::string, torch::Tensor>> optim;
+  for (const auto& [k, t] : m_optimizer->state()) optim.emplace_back(k, read("optim." + k));
+  m_optimizer->load_state(optim, file.string());
+}
+
+namespace {
+std::vector<fs::path> checkpoints_in(const fs::path& dir) {
+  std::vector<fs::path> out;
+  if (!fs::is_directory(dir)) return out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind("step_", 0) == 0 && e.path().extension() == ".pt") out.push_back(e.path());
+  }
+  std::sort(out.begin(), out.end());  // zero-padded step numbers sort by step
+  return out;
+}
+}  // namespace
+
+fs::path Trainer::latest_checkpoint(const fs::path& run_dir) {
+  auto all = checkpoints_in(run_dir / "checkpoints");
+  return all.empty() ? fs::path() : all.back();
+}
+
+void Trainer::prune_checkpoints(const fs::path& dir) const {
+  auto all = checkpoints_in(dir);
+  for (size_t i = 0; i + static_cast<size_t>(m_options.keep_checkpoints) < all.size(); ++i)
+    fs::remove(all[i]);
+}
+
+}  // namespace nrlab::neural

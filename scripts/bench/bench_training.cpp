@@ -1,0 +1,103 @@
+#include "scripts/bench/bench_training.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "core/base/json.h"
+#include "core/base/log.h"
+#include "core/base/parallel.h"
+#include "core/base/stats.h"
+#include "core/config/config.h"
+#include "neural/network/mlp.h"
+#include "neural/optim/optimizer.h"
+#include "neural/train/train_job.h"
+#include <unistd.h>
+
+namespace nrlab {
+
+namespace {
+
+using neural::ParamGroup;
+
+/// Samples per second of forward + backward + Adam on a 32 -> 3x64 -> 3 MLP.
+double mlp_samples_per_second(int64_t batch, int repetitions) {
+  Config net = Config::parse("width: 64\nn_hidden_layers: 3\nactivation: relu\n", "<bench>", "network");
+  auto mlp = neural::create_mlp(net, 32, 3);
+  auto opt = neural::create_optimizer(Config::parse("lr: 1.0e-3\n", "<bench>", "train"),
+                                      {ParamGroup{"network", mlp->parameters(), false}});
+  torch::Tensor x = torch::rand({batch, 32}), y = torch::rand({batch, 3});
+  auto step = [&] {
+    opt->zero_grad();
+    torch::Tensor loss = (mlp->forward(x) - y).pow(2).mean();
+    loss.backward();
+    opt->step(1.0);
+  };
+  step();  // warm-up (allocations)
+  double best = 1e30;
+  for (int r = 0; r < repetitions; ++r) {
+    Stopwatch w;
+    step();
+    best = std::min(best, w.seconds());
+  }
+  return static_cast<double>(batch) / best;
+}
+
+}  // namespace
+
+int run_training_bench(const TrainingBenchOptions& o) {
+  set_log_level(LogLevel::Warn);
+  const int saved = num_threads();
+  std::printf("training benchmark\n\nMLP 32 -> 3 x 64 (ReLU) -> 3, batch %lld, forward + backward + Adam"
+              " (best of %d):\n",
+              static_cast<long long>(o.batch), o.repetitions);
+  double rate[3] = {0, 0, 0};
+  for (int t : {1, 2}) {
+    set_num_threads(t);
+    rate[t] = mlp_samples_per_second(o.batch, o.repetitions);
+    std::printf("  %d thread%s  %8.3f M samples/s\n", t, t == 1 ? " " : "s", rate[t] * 1e-6);
+  }
+  std::printf("  2-thread scaling %.2fx\n", rate[2] / rate[1]);
+
+  if (!o.skip_image_fit) {
+    set_num_threads(2);
+    const double total = o.checkpoints_s.back();
+    std::printf("\nimage_fit (%s), 2 threads, %.0f s of training:\n", o.image_fit_config.c_str(), total);
+    Config cfg = Config::load(o.image_fit_config, "train");
+    cfg.apply_overrides({format("train.max_seconds={}", total), "train.max_steps=100000000",
+                         "train.eval_every_steps=0", "train.eval_every_seconds=0",
+                         "train.checkpoint_every_steps=0", "train.progress=false", "threads=2"});
+    // Evaluate at each requested time: the trainer evaluates every S seconds, so use the
+    // greatest common spacing of the checkpoints (30 s for 30/60/120).
+    double spacing = o.checkpoints_s.front();
+    for (double c : o.checkpoints_s)
+      while (std::fmod(c, spacing) > 1e-9) spacing /= 2;
+    cfg.apply_override(format("train.eval_every_seconds={}", spacing));
+    // The run goes to a temporary folder that is removed afterwards.
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                      format("nrlab-bench-image-fit-{}", ::getpid());
+    struct Cleanup {
+      std::filesystem::path p;
+      ~Cleanup() { std::filesystem::remove_all(p); }
+    } cleanup{dir};
+    auto r = neural::run_train_job(cfg, dir, "bench");
+    std::ifstream in(r.run_dir / "metrics.jsonl");
+    std::string line;
+    std::printf("  %10s %8s %10s %8s %8s\n", "seconds", "steps", "samples/s", "PSNR dB", "SSIM");
+    double last_rate = 0;
+    while (std::getline(in, line)) {
+      Json j = Json::parse(line);
+      if (j.at("kind").as_string() == "train") last_rate = j.at("samples_per_second").as_number();
+      if (j.at("kind").as_string() != "eval") continue;
+      std::printf("  %10.1f %8lld %10.3g %8.2f %8.4f\n", j.at("seconds").as_number(),
+                  static_cast<long long>(j.at("step").as_int()), last_rate,
+                  j.at("psnr").as_number(), j.at("ssim").as_number());
+    }
+    std::printf("  (the last line is the final evaluation at the time budget)\n");
+  }
+  set_num_threads(saved);
+  return 0;
+}
+
+}  // namespace nrlab

@@ -11,6 +11,7 @@ const EncodingRegistry& encodings() {
     register_oneblob_encoding(r);
     register_triangle_wave_encoding(r);
     register_composite_encoding(r);
+    register_contraction_encoding(r);
     register_hashgrid_encoding(r);
     return r;
   }();

@@ -54,6 +54,7 @@ void register_spherical_harmonics_encoding(EncodingRegistry& r);
 void register_oneblob_encoding(EncodingRegistry& r);
 void register_triangle_wave_encoding(EncodingRegistry& r);
 void register_composite_encoding(EncodingRegistry& r);
+void register_contraction_encoding(EncodingRegistry& r);
 void register_hashgrid_encoding(EncodingRegistry& r);
 
 }  // namespace nrlab::neural

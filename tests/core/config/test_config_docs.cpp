@@ -3,61 +3,20 @@
 // component of each family with its defaults — collects the keys read (Config's key log) and
 // fails for each key that the README's table for that schema does not list.
 //
-// In the README, a "## " heading containing "(schema `NAME`)" (or several names: "(schema
-// `scene` and `render`)") starts the documentation of those schemas, including its "### "
-// subsections; keys are the first backticked cell of table rows. A documented key ending in `*`
-// matches every key that starts with it (e.g. `objects[].material.*` for inline materials).
+// The README's format is described in tests/testing/config_docs.h. LibTorch components
+// (encodings, networks, losses) are checked by tests/neural/test_neural_config_docs.cpp.
 // nrlab-test-labels: integration
-#include <fstream>
-#include <regex>
-#include <set>
-
 #include "core/base/log.h"
 #include "core/image/image_io.h"
 #include "core/render/integrator.h"
 #include "core/render/render_job.h"
 #include "core/sampling/sampler.h"
 #include "core/scene/load.h"
+#include "tests/testing/config_docs.h"
 #include "tests/testing/testing.h"
 
 namespace nrlab {
 namespace {
-
-std::map<std::string, std::set<std::string>> documented_keys() {
-  std::ifstream in(testing::source_dir() / "configs/README.md");
-  EXPECT_TRUE(in) << "configs/README.md is missing";
-  std::map<std::string, std::set<std::string>> keys;
-  std::vector<std::string> schemas;  // of the current "## " section; "### " sections inherit
-  std::string line;
-  const std::regex row(R"(^\|\s*`([^`]+)`)");
-  const std::regex name(R"(`([a-z_]+)`)");
-  std::smatch m;
-  while (std::getline(in, line)) {
-    if (line.rfind("## ", 0) == 0) {
-      schemas.clear();
-      size_t open = line.find("(schema");
-      if (open != std::string::npos) {
-        std::string inside = line.substr(open, line.find(')', open) - open);
-        for (auto it = std::sregex_iterator(inside.begin(), inside.end(), name);
-             it != std::sregex_iterator(); ++it)
-          schemas.push_back((*it)[1]);
-      }
-    } else if (std::regex_search(line, m, row)) {
-      for (const auto& s : schemas) keys[s].insert(m[1]);
-    }
-  }
-  return keys;
-}
-
-bool is_documented(const std::set<std::string>& docs, const std::string& key) {
-  if (docs.count(key)) return true;
-  // A section (map or list) is documented by the keys inside it.
-  for (const auto& d : docs)
-    if (d.rfind(key + ".", 0) == 0 || d.rfind(key + "[]", 0) == 0) return true;
-  for (const auto& d : docs)
-    if (!d.empty() && d.back() == '*' && key.rfind(d.substr(0, d.size() - 1), 0) == 0) return true;
-  return false;
-}
 
 // A one-triangle glTF (positions in a data URI) for the mesh-file readers.
 const char* kTriangleGltf = R"({"asset": {"version": "2.0"},
@@ -151,20 +110,13 @@ TEST(ConfigDocs, EveryKeyTheCodeReadsIsDocumented) {
   exercise_scene_readers(dir);
   set_log_level(LogLevel::Info);
 
-  auto docs = documented_keys();
-  int undocumented = 0;
+  // Every schema read here; unit-test schemas (names containing "test") are not documented.
+  std::set<std::string> schemas;
   for (const auto& [key, info] : config_keys_read()) {
-    size_t colon = key.find(':');
-    std::string schema = key.substr(0, colon), path = key.substr(colon + 1);
-    if (schema == "test" || schema.find("test") != std::string::npos)
-      continue;  // unit-test schemas
-    if (!is_documented(docs[schema], path)) {
-      ADD_FAILURE() << "configs/README.md does not document `" << path << "` (schema `" << schema
-                    << "`, type " << info.type << ", default "
-                    << (info.default_value.empty() ? "none" : info.default_value) << ")";
-      ++undocumented;
-    }
+    std::string schema = key.substr(0, key.find(':'));
+    if (schema.find("test") == std::string::npos) schemas.insert(schema);
   }
+  const int undocumented = testing::report_undocumented_keys(schemas);
   EXPECT_EQ(undocumented, 0);
 }
 

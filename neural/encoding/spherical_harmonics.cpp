@@ -1,0 +1,65 @@
+// `spherical_harmonics`: real SH basis of a direction (tiny-cuda-nn's SphericalHarmonics).
+//
+// `degree` follows tcnn and instant-ngp: the number of bands, so the output has degree^2
+// coefficients (degree 4 = bands l = 0..3 = 16 outputs, instant-ngp's direction encoding).
+// Ordering and signs are those of core/math/spherical_harmonics.h (index l^2 + l + m,
+// Condon-Shortley phase folded into the constants), the same polynomials as tcnn's.
+//
+// Input: unit directions in world space, components in [-1, 1]. tcnn instead expects
+// (d + 1) / 2 in [0, 1] and maps it back; ours takes the direction as it is. The input is not
+// normalized: a non-unit vector gives the polynomials' values at that point (and their
+// gradients), which is what autograd through a normalization done by the caller needs.
+#include "core/math/spherical_harmonics.h"
+
+#include "core/base/format.h"
+#include "neural/encoding/check_input.h"
+#include "neural/encoding/encoding.h"
+
+namespace nrlab::neural {
+namespace {
+
+/// Bands supported: l = 0 .. kMaxShDegree of the core polynomials.
+constexpr int kMaxBands = kMaxShDegree + 1;
+
+class SphericalHarmonicsEncoding : public Encoding {
+ public:
+  explicit SphericalHarmonicsEncoding(int degree) : m_degree(degree) {}
+
+  int in_dims() const override { return 3; }
+  int out_dim() const override { return m_degree * m_degree; }
+  /// x: [N, 3] unit directions -> [N, degree^2] basis values.
+  torch::Tensor forward(const torch::Tensor& x) override {
+    check_encoding_input(x, 3, "spherical_harmonics");
+    std::vector<torch::Tensor> out(static_cast<size_t>(out_dim()));
+    out[0] = torch::full({x.size(0)}, kShY00, x.options());
+    sh_eval_terms(m_degree - 1, x.select(1, 0), x.select(1, 1), x.select(1, 2), out.data());
+    return torch::stack(out, 1);
+  }
+  std::string to_string() const override {
+    return format("spherical_harmonics(degree={}, {} outputs)", m_degree, out_dim());
+  }
+  std::string input_domain() const override { return "unit directions, components in [-1, 1]"; }
+
+ private:
+  int m_degree;
+};
+
+}  // namespace
+
+void register_spherical_harmonics_encoding(EncodingRegistry& r) {
+  r.add("spherical_harmonics", "real SH basis of a unit direction, degree^2 outputs",
+        [](const Config& cfg, int in_dims) {
+          const int degree = cfg.get<int>("degree", 4);
+          if (degree < 1 || degree > kMaxBands)
+            cfg.fail("degree",
+                     format("must be in [1, {}] (the number of bands; degree^2 outputs), got {}",
+                            kMaxBands, degree));
+          if (in_dims != 3)
+            cfg.fail(
+                format("spherical_harmonics encodes 3D directions, but the input has {} dimensions",
+                       in_dims));
+          return std::make_shared<SphericalHarmonicsEncoding>(degree);
+        });
+}
+
+}  // namespace nrlab::neural

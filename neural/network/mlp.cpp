@@ -1,0 +1,95 @@
+#include "neural/network/mlp.h"
+
+#include "core/base/check.h"
+#include "core/base/format.h"
+#include "neural/interop.h"
+
+namespace nrlab::neural {
+
+MlpConfig MlpConfig::from_config(const Config& cfg) {
+  MlpConfig c;
+  c.width = cfg.get<int>("width", c.width);
+  if (c.width < 1) cfg.fail("width", format("must be >= 1, got {}", c.width));
+  c.n_hidden_layers = cfg.get<int>("n_hidden_layers", c.n_hidden_layers);
+  if (c.n_hidden_layers < 0)
+    cfg.fail("n_hidden_layers", format("must be >= 0, got {}", c.n_hidden_layers));
+  c.activation = cfg.get_choice("activation", c.activation, hidden_activation_names());
+  c.output_activation =
+      cfg.get_choice("output_activation", c.output_activation, output_activation_names());
+  c.bias = cfg.get<bool>("bias", c.bias);
+  c.init = cfg.get_choice("init", c.init, {"torch_default", "xavier_uniform"});
+  // Parameters of the chosen activations only: a `beta` next to `relu` is a mistake.
+  if (c.activation == "leaky_relu") {
+    c.slope = cfg.get<double>("slope", c.slope);
+    if (!(c.slope >= 0 && c.slope < 1))
+      cfg.fail("slope", format("must be in [0, 1), got {}", c.slope));
+  }
+  if (c.activation == "softplus") {
+    c.beta = cfg.get<double>("beta", c.beta);
+    if (!(c.beta > 0) || !std::isfinite(c.beta))
+      cfg.fail("beta", format("must be positive and finite, got {}", c.beta));
+  }
+  if (c.output_activation == "softplus") {
+    c.output_beta = cfg.get<double>("output_beta", c.output_beta);
+    if (!(c.output_beta > 0) || !std::isfinite(c.output_beta))
+      cfg.fail("output_beta", format("must be positive and finite, got {}", c.output_beta));
+  }
+  return c;
+}
+
+Mlp::Mlp(int in_dims, int out_dims, const MlpConfig& config)
+    : m_in_dims(in_dims), m_out_dims(out_dims), m_config(config) {
+  NR_CHECK(in_dims, >=, 1);
+  NR_CHECK(out_dims, >=, 1);
+  m_activation = {activation_from_name(config.activation), config.slope, config.beta};
+  m_output_activation = {activation_from_name(config.output_activation), config.slope,
+                         config.output_beta};
+  // Layers: in -> width, (n_hidden_layers - 1) x width -> width, width -> out.
+  std::vector<int> sizes = {in_dims};
+  for (int i = 0; i < config.n_hidden_layers; ++i) sizes.push_back(config.width);
+  sizes.push_back(out_dims);
+  m_layers = register_module("layers", torch::nn::ModuleList());
+  for (size_t i = 0; i + 1 < sizes.size(); ++i) {
+    torch::nn::Linear layer(torch::nn::LinearOptions(sizes[i], sizes[i + 1]).bias(config.bias));
+    if (config.init == "xavier_uniform") {
+      torch::NoGradGuard no_grad;
+      torch::nn::init::xavier_uniform_(layer->weight);
+      if (config.bias) layer->bias.zero_();
+    }
+    m_layers->push_back(layer);
+  }
+}
+
+torch::Tensor Mlp::forward(const torch::Tensor& x) {
+  NR_CHECK_SHAPE(x, -1, m_in_dims);
+  torch::Tensor h = x;
+  const size_t n = m_layers->size();
+  for (size_t i = 0; i < n; ++i) {
+    h = m_layers->at<torch::nn::LinearImpl>(i).forward(h);
+    h = i + 1 < n ? m_activation(h) : m_output_activation(h);
+  }
+  return h;
+}
+
+int64_t Mlp::n_params() const {
+  int64_t n = 0;
+  for (const auto& p : parameters()) n += p.numel();
+  return n;
+}
+
+std::string Mlp::to_string() const {
+  return format("mlp({} -> {} x {} ({}) -> {} ({}), {}, init {}, {} params)", m_in_dims,
+                m_config.width, m_config.n_hidden_layers, m_activation.to_string(), m_out_dims,
+                m_output_activation.to_string(), m_config.bias ? "bias" : "no bias", m_config.init,
+                n_params());
+}
+
+std::shared_ptr<Mlp> create_mlp(const Config& cfg, int in_dims, int out_dims) {
+  if (in_dims < 1 || out_dims < 1)
+    cfg.fail(
+        format("an MLP needs at least one input and one output, got {} -> {}", in_dims, out_dims));
+  cfg.get_choice("type", "mlp", {"mlp"});
+  return std::make_shared<Mlp>(in_dims, out_dims, MlpConfig::from_config(cfg));
+}
+
+}  // namespace nrlab::neural

@@ -1,0 +1,64 @@
+// Multi-layer perceptron (tiny-cuda-nn's "MLP"/"FullyFusedMLP" network, as plain LibTorch
+// Linear layers): in -> width (activation) -> ... -> width (activation) -> out (output
+// activation). A fused CPU kernel may follow; this is the reference path.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <torch/torch.h>
+
+#include "core/config/config.h"
+#include "neural/network/activation.h"
+
+namespace nrlab::neural {
+
+/// The typed config of an MLP (schema `network`); every field is a config key.
+struct MlpConfig {
+  int width = 64;                          ///< neurons per hidden layer (>= 1)
+  int n_hidden_layers = 2;                 ///< hidden layers (>= 0; 0 = one linear map in -> out)
+  std::string activation = "relu";         ///< relu | leaky_relu | softplus | silu | none
+  std::string output_activation = "none";  ///< none | relu | sigmoid | exp | trunc_exp | softplus
+  bool bias = true;                        ///< biases in every layer (tcnn's MLPs have none)
+  double slope = 0.01;                     ///< leaky_relu's negative slope (hidden layers)
+  double beta = 1.0;                       ///< softplus' beta in the hidden layers
+  double output_beta = 1.0;                ///< softplus' beta of the output activation
+  /// Weight initialization: `torch_default` = torch::nn::Linear's (Kaiming-uniform with
+  /// a = sqrt(5), i.e. weights and biases U(-1/sqrt(fan_in), 1/sqrt(fan_in))), or
+  /// `xavier_uniform` = tcnn's (weights U(-s, s), s = sqrt(6 / (fan_in + fan_out)); biases 0).
+  std::string init = "torch_default";
+
+  /// Reads and validates the keys (ConfigError with file:line for a bad value); `slope`,
+  /// `beta` and `output_beta` are read only when their activation is chosen (strict keys).
+  static MlpConfig from_config(const Config& cfg);
+};
+
+class Mlp : public torch::nn::Module {
+ public:
+  Mlp(int in_dims, int out_dims, const MlpConfig& config);
+
+  /// x: [N, in_dims] float32 (or float64 after to(kFloat64)) -> [N, out_dims].
+  torch::Tensor forward(const torch::Tensor& x);
+  /// Number of trainable scalars: sum over layers of fan_in * fan_out (+ fan_out with bias).
+  int64_t n_params() const;
+  /// "mlp(3 -> 64 x 2 (relu) -> 4 (sigmoid), bias, 4612 params)".
+  std::string to_string() const;
+
+  int in_dims() const { return m_in_dims; }
+  int out_dims() const { return m_out_dims; }
+  const MlpConfig& config() const { return m_config; }
+
+ private:
+  int m_in_dims;
+  int m_out_dims;
+  MlpConfig m_config;
+  ActivationFn m_activation;
+  ActivationFn m_output_activation;
+  torch::nn::ModuleList m_layers;
+};
+
+/// An MLP from its config map (`type: mlp` may be given; it is the only network type so far)
+/// for `in_dims` inputs and `out_dims` outputs.
+std::shared_ptr<Mlp> create_mlp(const Config& cfg, int in_dims, int out_dims);
+
+}  // namespace nrlab::neural

@@ -1,0 +1,54 @@
+// configs/README.md documents every key the LibTorch components read (schemas `encoding`,
+// `network`, `loss`): every registered encoding and loss is built with its defaults and with
+// every key set, the MLP with each activation, and the key log is compared with the README
+// (tests/testing/config_docs.h). The core schemas are checked by
+// tests/core/config/test_config_docs.cpp.
+// nrlab-test-labels: integration
+#include "neural/encoding/encoding.h"
+#include "neural/loss/loss.h"
+#include "neural/network/mlp.h"
+#include "tests/testing/config_docs.h"
+#include "tests/testing/testing.h"
+
+namespace nrlab {
+namespace {
+
+TEST(NeuralConfigDocs, EveryKeyTheCodeReadsIsDocumented) {
+  // 1. Encodings: defaults of every type that needs nothing else, then every key.
+  auto encoding = [](const std::string& yaml, int in_dims) {
+    neural::create_encoding(Config::parse(yaml, "<docs test>", "encoding"), in_dims);
+  };
+  for (const auto& name : neural::encodings().names())
+    if (name != "composite" && name != "contraction") encoding("{type: " + name + "}", 3);
+  encoding("{type: identity, scale: 2, offset: 1}", 3);
+  encoding("{type: frequency, n_frequencies: 2, include_input: true}", 3);
+  encoding("{type: spherical_harmonics, degree: 2}", 3);
+  encoding("{type: oneblob, n_bins: 4}", 3);
+  encoding("{type: triangle_wave, n_frequencies: 2}", 3);
+  encoding("{type: composite, nested: [{type: identity, n_dims_to_encode: 1}, {type: frequency}]}",
+           3);
+  encoding("{type: contraction, nested: {type: identity}}", 3);
+  encoding(
+      "{type: contraction, contraction: mipnerf360, norm: linf, radius: 2, nested: {type: "
+      "identity}}",
+      3);
+  encoding("{type: contraction, contraction: log, max_distance: 100, nested: {type: identity}}", 3);
+  // 2. Networks: every activation with its parameters.
+  for (const auto& act : neural::hidden_activation_names())
+    for (const auto& out : neural::output_activation_names())
+      neural::create_mlp(Config::parse("{activation: " + act + ", output_activation: " + out + "}",
+                                       "<docs test>", "network"),
+                         3, 1);
+  neural::create_mlp(Config::parse("{type: mlp, width: 8, n_hidden_layers: 1, bias: false, "
+                                   "init: xavier_uniform}",
+                                   "<docs test>", "network"),
+                     3, 1);
+  // 3. Losses: defaults of every type.
+  for (const auto& name : neural::losses().names())
+    neural::create_loss(Config::parse("{type: " + name + "}", "<docs test>", "loss"));
+
+  EXPECT_EQ(testing::report_undocumented_keys({"encoding", "network", "loss"}), 0);
+}
+
+}  // namespace
+}  // namespace nrlab

@@ -5,3 +5,7 @@ nrlab_add_library(nrlab_neural ${CMAKE_CURRENT_SOURCE_DIR} PUBLIC_LIBS nrlab_cor
 target_precompile_headers(nrlab_neural PRIVATE <torch/torch.h>)
 # LibTorch's headers are not warning-free under -Wextra -Wpedantic; they are system headers here.
 target_include_directories(nrlab_neural SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
+# The fused hash-grid loops include no LibTorch: they skip the precompiled header, and
+# -fno-trapping-math lets GCC vectorize floor() (it changes no result, only FP exception flags).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/encoding/hashgrid_kernels.cpp PROPERTIES
+  SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-fno-trapping-math")

@@ -6,6 +6,7 @@
 #include "core/base/parallel.h"
 #include "core/scene/load.h"
 #include "scripts/bench/bench_embree.h"
+#include "scripts/bench/bench_hashgrid.h"
 #include "scripts/bench/bench_pathtracer.h"
 #include "scripts/cli/cli.h"
 
@@ -57,15 +58,29 @@ int bench_pathtracer(const Args& args) {
   return run_pathtracer_bench(o);
 }
 
+int bench_hashgrid(const Args& args) {
+  HashGridBenchOptions o;
+  bool quick = args.flag("quick");
+  o.batch = parse_int_option(args, "batch", quick ? 1 << 16 : 1 << 18, 1, 1 << 26);
+  o.reference_batch =
+      parse_int_option(args, "reference-batch", quick ? 1 << 13 : 1 << 16, 1, 1 << 24);
+  o.repetitions = parse_int_option(args, "repetitions", quick ? 2 : 5, 1, 1000);
+  o.reference_repetitions = quick ? 1 : 2;
+  args.check_options_used();
+  return run_hashgrid_bench(o);
+}
+
 int run_bench(const Args& args) {
   if (args.positionals.size() != 1 || !args.overrides.empty())
-    throw ConfigError({"command line"}, "",
-                      "usage: nrlab bench embree|pathtracer [options] (see nrlab bench --help)");
+    throw ConfigError(
+        {"command line"}, "",
+        "usage: nrlab bench embree|pathtracer|hashgrid [options] (see nrlab bench --help)");
   const std::string& name = args.positionals[0];
   if (name == "embree") return bench_embree(args);
   if (name == "pathtracer") return bench_pathtracer(args);
+  if (name == "hashgrid") return bench_hashgrid(args);
   throw ConfigError({"command line"}, "",
-                    format("unknown benchmark '{}'; known: embree, pathtracer", name));
+                    format("unknown benchmark '{}'; known: embree, hashgrid, pathtracer", name));
 }
 
 }  // namespace
@@ -73,13 +88,15 @@ int run_bench(const Args& args) {
 void register_bench_command(CommandRegistry& r) {
   r.add("bench", "run a benchmark", [] {
     Command c;
-    c.summary = "run a benchmark and print its figures (embree, pathtracer)";
+    c.summary = "run a benchmark and print its figures (embree, pathtracer, hashgrid)";
     c.usage =
         "Usage: nrlab bench embree [--quick] [--size N] [--repetitions N] [--triangles N] "
         "[--threads N]\n"
         "       nrlab bench pathtracer [--quick] [--size N] [--spp N] [--max-depth N] [--threads "
         "N]\n"
-        "                              [--scene SPEC] [--embree-pathtracer BIN]\n\n"
+        "                              [--scene SPEC] [--embree-pathtracer BIN]\n"
+        "       nrlab bench hashgrid [--quick] [--batch N] [--reference-batch N] [--repetitions N]"
+        "\n\n"
         "embree: ray throughput (Mrays/s) of primary (coherent) and incoherent (cosine bounce)\n"
         "rays through the single-ray and batched APIs, default and robust mode, with 1 and 2\n"
         "threads, on the Cornell box and on a procedural scene of at least --triangles\n"
@@ -92,9 +109,17 @@ void register_bench_command(CommandRegistry& r) {
         "effect analysis saves; raw Embree throughput on the path tracer's recorded rays and the\n"
         "ratio (goal >= 0.6); and Embree's tutorial `pathtracer` (embree-tools) on the scene\n"
         "exported as OBJ with a point light in place of the area light, time per sample per "
-        "pixel.\n";
-    c.value_options = {"size",      "repetitions", "triangles",        "spp",
-                       "max-depth", "scene",       "embree-pathtracer"};
+        "pixel.\n\n"
+        "hashgrid: the fused hash-grid encoding (L=16, F=2, 3D) at T=2^15 and 2^19, forward,\n"
+        "backward and both, with 1 and 2 threads, against the plain-LibTorch reference in the\n"
+        "same run (samples/s, the ratio and the 2-thread scaling).\n"
+        "  --batch N            points per fused pass (default 262144)\n"
+        "  --reference-batch N  points per reference pass (default 65536; it is slow)\n"
+        "  --repetitions N      timed fused passes, best reported (default 5)\n"
+        "  --quick              batch 65536, reference 8192, 2 repetitions\n";
+    c.value_options = {"size",           "repetitions", "triangles",         "spp",
+                       "max-depth",      "scene",       "embree-pathtracer", "batch",
+                       "reference-batch"};
     c.run = run_bench;
     return c;
   });

@@ -1,11 +1,16 @@
 #include "scripts/bench/bench_hashgrid.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <string>
 
 #include "core/base/format.h"
 #include "core/base/parallel.h"
+#include "core/base/stats.h"
 #include "neural/encoding/hashgrid.h"
 #include "neural/encoding/hashgrid_reference.h"
 #include "scripts/bench/bench_util.h"
@@ -24,8 +29,50 @@ const char* pass_name(Pass p) {
 /// One implementation's encode: the fused op or the reference, same signature.
 using EncodeFn = std::function<torch::Tensor(const torch::Tensor& x, const torch::Tensor& table)>;
 
-/// Million samples per second (best of `repetitions`) of `pass` on `n` points.
-Throughput measure_pass(Pass pass, const EncodeFn& encode, const HashGridLayout& layout, int64_t n,
+/// CPU time of every thread of the process so far, in seconds (Linux schedstat), by thread id.
+std::map<int, double> thread_cpu_seconds() {
+  std::map<int, double> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    std::ifstream f(e.path() / "schedstat");
+    long long ns = 0;
+    if (f >> ns) out[std::atoi(e.path().filename().c_str())] = 1e-9 * double(ns);
+  }
+  return out;
+}
+
+/// Best-of timings of one pass, in million samples per second.
+struct PassTiming {
+  double wall = 0;     ///< wall clock
+  double per_cpu = 0;  ///< per second of process CPU time
+  /// Per second of the busiest thread's CPU time: the pass's critical path, which is what the
+  /// wall clock would show on an idle machine (a loaded machine time-slices the threads).
+  double critical = 0;
+};
+
+template <class F>
+PassTiming time_pass(int repetitions, int64_t n, const F& pass) {
+  pass();  // warm-up
+  double wall = 1e30, cpu = 1e30, critical = 1e30;
+  for (int r = 0; r < std::max(1, repetitions); ++r) {
+    const auto threads0 = thread_cpu_seconds();
+    const double cpu0 = process_cpu_seconds();
+    Stopwatch w;
+    pass();
+    wall = std::min(wall, w.seconds());
+    cpu = std::min(cpu, process_cpu_seconds() - cpu0);
+    double busiest = 0;
+    for (const auto& [tid, s] : thread_cpu_seconds()) {
+      auto it = threads0.find(tid);
+      busiest = std::max(busiest, s - (it == threads0.end() ? 0.0 : it->second));
+    }
+    critical = std::min(critical, busiest);
+  }
+  const double m = double(n) * 1e-6;
+  return {m / wall, m / std::max(1e-9, cpu), m / std::max(1e-9, critical)};
+}
+
+PassTiming measure_pass(Pass pass, const EncodeFn& encode, const HashGridLayout& layout, int64_t n,
                         int repetitions) {
   torch::manual_seed(1);
   torch::Tensor x = torch::rand({n, layout.n_dims});
@@ -33,33 +80,30 @@ Throughput measure_pass(Pass pass, const EncodeFn& encode, const HashGridLayout&
       (torch::rand({int64_t(layout.n_entries), layout.n_features}) * 2 - 1) * 1e-4;
   table.requires_grad_(true);
   torch::Tensor dy = torch::randn({n, layout.out_dim()});
-  Throughput t;
-  if (pass == Pass::Forward) {
-    t = measure(repetitions, size_t(n), [&] {
+  if (pass == Pass::Forward)
+    return time_pass(repetitions, n, [&] {
       torch::NoGradGuard no_grad;
       encode(x, table);
     });
-  } else if (pass == Pass::Backward) {
+  if (pass == Pass::Backward) {
     // Backward alone: one graph, replayed; the table's .grad is dropped before each pass so
     // autograd hands over the fresh gradient instead of adding into the old one.
     torch::Tensor y = encode(x, table);
-    t = measure(repetitions, size_t(n), [&] {
+    return time_pass(repetitions, n, [&] {
       table.mutable_grad() = torch::Tensor();
       y.backward(dy, /*retain_graph=*/true);
     });
-  } else {
-    t = measure(repetitions, size_t(n), [&] {
-      table.mutable_grad() = torch::Tensor();
-      encode(x, table).backward(dy);
-    });
   }
-  return t;
+  return time_pass(repetitions, n, [&] {
+    table.mutable_grad() = torch::Tensor();
+    encode(x, table).backward(dy);
+  });
 }
 
 struct Row {
   int log2_t = 0, threads = 0;
   Pass pass = Pass::Forward;
-  Throughput fused, reference;  // M samples/s
+  PassTiming fused, reference;
 };
 
 }  // namespace
@@ -73,13 +117,16 @@ int run_hashgrid_bench(const HashGridBenchOptions& o) {
       "nrlab bench hashgrid: L=%d, F=%d, %dD inputs uniform in [0,1], N_min=16, b=2, float32.\n"
       "fused: batch %lld, best of %d passes; reference (plain LibTorch ops, autograd): batch "
       "%lld, best of %d\n(it is slow, so it runs a smaller batch; samples/s are per sample and "
-      "compare directly).\nThe machine may be shared and loaded: compare figures of the same run "
-      "only.\n",
+      "compare directly).\n",
       o.n_levels, o.n_features, o.n_dims, static_cast<long long>(o.batch), o.repetitions,
       static_cast<long long>(o.reference_batch), o.reference_repetitions);
   double load = 0;
   if (getloadavg(&load, 1) == 1)
-    std::printf("Load average at start: %.2f on %d hardware threads.\n", load, hardware_threads());
+    std::printf(
+        "Load average at start: %.2f on %d hardware threads. On a loaded machine the wall clock "
+        "understates\n2 threads: the 'critical path' column (M samples per second of the busiest "
+        "thread's CPU time)\nis what an idle machine's wall clock would show.\n",
+        load, hardware_threads());
   std::vector<Row> rows;
   for (int log2_t : o.log2_table_sizes) {
     neural::HashGridConfig cfg;
@@ -94,8 +141,8 @@ int run_hashgrid_bench(const HashGridBenchOptions& o) {
                 n_dense, layout.n_levels() - n_dense,
                 double(layout.n_entries * layout.n_features) * 1e-6,
                 double(layout.n_entries * layout.n_features) * 4.0 / (1 << 20));
-    std::printf("  %-9s %7s %11s %13s %15s %16s\n", "pass", "threads", "fused M/s", "(per CPU-s)",
-                "reference M/s", "fused/reference");
+    std::printf("  %-9s %7s %10s %14s %14s %14s %16s\n", "pass", "threads", "fused M/s",
+                "critical path", "reference M/s", "(crit. path)", "fused/reference");
     EncodeFn fused = [&](const torch::Tensor& x, const torch::Tensor& t) {
       return neural::hashgrid_encode(holder, x, t);
     };
@@ -105,39 +152,36 @@ int run_hashgrid_bench(const HashGridBenchOptions& o) {
     for (Pass pass : {Pass::Forward, Pass::Backward, Pass::ForwardBackward})
       for (int threads : o.thread_counts) {
         set_num_threads(threads);
-        Row r{log2_t, threads, pass};
+        Row r{log2_t, threads, pass, {}, {}};
         r.fused = measure_pass(pass, fused, layout, o.batch, o.repetitions);
         r.reference =
             measure_pass(pass, reference, layout, o.reference_batch, o.reference_repetitions);
-        std::printf("  %-9s %7d %11.3f %13.3f %15.4f %15.1fx\n", pass_name(pass), threads,
-                    r.fused.best, r.fused.per_cpu_second, r.reference.best,
-                    r.fused.best / r.reference.best);
+        std::printf("  %-9s %7d %10.3f %14.3f %14.4f %14.4f %15.1fx\n", pass_name(pass), threads,
+                    r.fused.wall, r.fused.critical, r.reference.wall, r.reference.critical,
+                    r.fused.wall / r.reference.wall);
         std::fflush(stdout);
         rows.push_back(r);
       }
-    // 2-thread scaling of the fused passes, and the work efficiency (throughput per CPU-second
-    // with 2 threads over 1), which a loaded machine disturbs much less: on an idle machine the
-    // scaling is at most 2x the efficiency.
-    std::string scaling, efficiency;
+    // 2-thread scaling of the fused passes, by the wall clock and by the critical path.
+    std::string wall, critical;
     for (Pass pass : {Pass::Forward, Pass::Backward, Pass::ForwardBackward}) {
       const Row *one = nullptr, *two = nullptr;
       for (const Row& r : rows)
         if (r.log2_t == log2_t && r.pass == pass) (r.threads == 1 ? one : two) = &r;
       if (!one || !two) continue;
-      const char* sep = scaling.empty() ? "" : ", ";
-      scaling += format("{}{} {:.2f}x", sep, pass_name(pass), two->fused.best / one->fused.best);
-      efficiency += format("{}{} {:.2f}", sep, pass_name(pass),
-                           two->fused.per_cpu_second / one->fused.per_cpu_second);
+      const char* sep = wall.empty() ? "" : ", ";
+      wall += format("{}{} {:.2f}x", sep, pass_name(pass), two->fused.wall / one->fused.wall);
+      critical +=
+          format("{}{} {:.2f}x", sep, pass_name(pass), two->fused.critical / one->fused.critical);
     }
-    if (!scaling.empty()) {
-      std::printf("  fused 2-thread scaling (wall clock): %s (goal >= 1.7x)\n", scaling.c_str());
-      std::printf("  fused 2-thread work efficiency (per CPU-second, 2 vs 1 thread): %s\n",
-                  efficiency.c_str());
+    if (!wall.empty()) {
+      std::printf("  fused 2-thread scaling, wall clock:    %s (goal >= 1.7x)\n", wall.c_str());
+      std::printf("  fused 2-thread scaling, critical path: %s\n", critical.c_str());
     }
   }
   std::printf(
-      "\nGoals: fused >= 20x the reference at T=2^15; 2-thread scaling >= 1.7x. "
-      "M/s = million samples per second, wall clock.\n");
+      "\nGoals: fused >= 20x the reference at T=2^15; 2-thread scaling >= 1.7x. M/s = million "
+      "samples per second.\n");
   return 0;
 }
 

@@ -6,6 +6,8 @@
 #include "core/base/parallel.h"
 #include "core/scene/load.h"
 #include "scripts/bench/bench_embree.h"
+#include "scripts/bench/bench_hashgrid.h"
+#include "scripts/bench/bench_training.h"
 #include "scripts/bench/bench_pathtracer.h"
 #include "scripts/cli/cli.h"
 
@@ -57,15 +59,42 @@ int bench_pathtracer(const Args& args) {
   return run_pathtracer_bench(o);
 }
 
+int bench_hashgrid(const Args& args) {
+  HashGridBenchOptions o;
+  bool quick = args.flag("quick");
+  o.batch = parse_int_option(args, "batch", quick ? 1 << 16 : 1 << 18, 1, 1 << 26);
+  o.reference_batch =
+      parse_int_option(args, "reference-batch", quick ? 1 << 13 : 1 << 16, 1, 1 << 24);
+  o.repetitions = parse_int_option(args, "repetitions", quick ? 2 : 5, 1, 1000);
+  o.reference_repetitions = quick ? 1 : 2;
+  args.check_options_used();
+  return run_hashgrid_bench(o);
+}
+
+int bench_training(const Args& args) {
+  TrainingBenchOptions o;
+  bool quick = args.flag("quick");
+  o.batch = parse_int_option(args, "batch", 1 << 16, 1, 1 << 24);
+  o.repetitions = parse_int_option(args, "repetitions", quick ? 2 : 5, 1, 1000);
+  if (quick) o.checkpoints_s = {5, 10, 20};
+  if (auto cfg = args.option("config")) o.image_fit_config = *cfg;
+  o.skip_image_fit = args.flag("no-image-fit");
+  args.check_options_used();
+  return run_training_bench(o);
+}
+
 int run_bench(const Args& args) {
   if (args.positionals.size() != 1 || !args.overrides.empty())
-    throw ConfigError({"command line"}, "",
-                      "usage: nrlab bench embree|pathtracer [options] (see nrlab bench --help)");
+    throw ConfigError(
+        {"command line"}, "",
+        "usage: nrlab bench embree|pathtracer|hashgrid|training [options] (see nrlab bench --help)");
   const std::string& name = args.positionals[0];
   if (name == "embree") return bench_embree(args);
   if (name == "pathtracer") return bench_pathtracer(args);
+  if (name == "hashgrid") return bench_hashgrid(args);
+  if (name == "training") return bench_training(args);
   throw ConfigError({"command line"}, "",
-                    format("unknown benchmark '{}'; known: embree, pathtracer", name));
+                    format("unknown benchmark '{}'; known: embree, hashgrid, pathtracer, training", name));
 }
 
 }  // namespace
@@ -73,13 +102,15 @@ int run_bench(const Args& args) {
 void register_bench_command(CommandRegistry& r) {
   r.add("bench", "run a benchmark", [] {
     Command c;
-    c.summary = "run a benchmark and print its figures (embree, pathtracer)";
+    c.summary = "run a benchmark and print its figures (embree, pathtracer, hashgrid, training)";
     c.usage =
         "Usage: nrlab bench embree [--quick] [--size N] [--repetitions N] [--triangles N] "
         "[--threads N]\n"
         "       nrlab bench pathtracer [--quick] [--size N] [--spp N] [--max-depth N] [--threads "
         "N]\n"
-        "                              [--scene SPEC] [--embree-pathtracer BIN]\n\n"
+        "                              [--scene SPEC] [--embree-pathtracer BIN]\n"
+        "       nrlab bench hashgrid [--quick] [--batch N] [--reference-batch N] [--repetitions N]\n"
+        "       nrlab bench training [--quick] [--batch N] [--config FILE] [--no-image-fit]\n\n"
         "embree: ray throughput (Mrays/s) of primary (coherent) and incoherent (cosine bounce)\n"
         "rays through the single-ray and batched APIs, default and robust mode, with 1 and 2\n"
         "threads, on the Cornell box and on a procedural scene of at least --triangles\n"
@@ -92,9 +123,22 @@ void register_bench_command(CommandRegistry& r) {
         "effect analysis saves; raw Embree throughput on the path tracer's recorded rays and the\n"
         "ratio (goal >= 0.6); and Embree's tutorial `pathtracer` (embree-tools) on the scene\n"
         "exported as OBJ with a point light in place of the area light, time per sample per "
-        "pixel.\n";
-    c.value_options = {"size",      "repetitions", "triangles",        "spp",
-                       "max-depth", "scene",       "embree-pathtracer"};
+        "pixel.\n\n"
+        "hashgrid: the fused hash-grid encoding (L=16, F=2, 3D) at T=2^15 and 2^19, forward,\n"
+        "backward and both, with 1 and 2 threads, against the plain-LibTorch reference in the\n"
+        "same run (samples/s, the ratio and the 2-thread scaling).\n"
+        "  --batch N            points per fused pass (default 262144)\n"
+        "  --reference-batch N  points per reference pass (default 65536; it is slow)\n"
+        "  --repetitions N      timed fused passes, best reported (default 5)\n"
+        "  --quick              batch 65536, reference 8192, 2 repetitions\n\n"
+        "training: MLP training throughput (32 -> 3 hidden layers of 64 -> 3, ReLU, batch\n"
+        "--batch (65536), forward + backward + Adam) with 1 and 2 threads, then image_fit\n"
+        "(--config, default configs/methods/image_fit.yaml: 1024 x 1024 pattern with fine\n"
+        "detail) on 2 threads: PSNR and SSIM after 30, 60 and 120 s of training (--quick: 5,\n"
+        "10, 20 s).\n";
+    c.value_options = {"size",           "repetitions", "triangles",         "spp",
+                       "max-depth",      "scene",       "embree-pathtracer", "batch",
+                       "reference-batch", "config"};
     c.run = run_bench;
     return c;
   });

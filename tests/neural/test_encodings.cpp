@@ -84,14 +84,18 @@ const std::vector<EncodingCase>& encoding_cases() {
                "nested: {type: oneblob, n_bins: 4}}",
        .lo = -50,
        .hi = 50},
-      // Written by the hash-grid branch; float32 only, trilinear (kinks at cell faces).
+      // Float32, trilinear (kinks at cell faces): coarse levels (finest cell 1/32) and a
+      // table of order-one values, so a step of 1e-3 rarely crosses a face and the difference
+      // quotient is far above float32 rounding. test_hashgrid.cpp checks the default sizes
+      // against the reference and float64 differences.
       {.type = "hashgrid",
-       .yaml = "{type: hashgrid}",
+       .yaml = "{type: hashgrid, n_levels: 4, base_resolution: 4, per_level_scale: 2, "
+               "log2_hashmap_size: 10, init_scale: 0.5}",
        .lo = 0,
        .hi = 1,
        .float64 = false,
        .piecewise = true,
-       .step = 1e-4,
+       .step = 1e-3,
        .rtol = 2e-2,
        .atol = 2e-3},
   };

@@ -1,5 +1,7 @@
 #include "core/bsdf/bsdf.h"
 
+#include <cstring>
+
 #include "core/accel/hit.h"
 #include "core/base/check.h"
 #include "core/base/format.h"
@@ -93,6 +95,12 @@ std::optional<BsdfSample> sample(const Bxdf& bxdf, const Vec3f& wo, float uc, co
   return std::visit([&](const auto& b) { return b.sample(wo, uc, u, mode); }, bxdf);
 }
 
+bool bxdf_is_constant(const Material& m) {
+  // Exactly the references make_bxdf() evaluates at uv.
+  return !m.base_color_texture.valid() && !m.roughness_texture.valid() &&
+         !m.metallic_texture.valid() && !m.transmission_texture.valid();
+}
+
 uint32_t flags(const Bxdf& bxdf) {
   return std::visit([](const auto& b) { return b.flags(); }, bxdf);
 }
@@ -103,8 +111,6 @@ std::string to_string(const Bxdf& bxdf) {
 
 // --- Bsdf ----------------------------------------------------------------------------------------
 
-namespace {
-
 const Material& material_of(const Scene& scene, const SurfaceInteraction& si) {
   static const Material kDefault;
   if (si.material < 0 || static_cast<size_t>(si.material) >= scene.materials.size())
@@ -112,13 +118,26 @@ const Material& material_of(const Scene& scene, const SurfaceInteraction& si) {
   return scene.materials[static_cast<size_t>(si.material)];
 }
 
-}  // namespace
-
 Bsdf::Bsdf(const Scene& scene, const SurfaceInteraction& si)
     : m_bxdf(make_bxdf(scene, material_of(scene, si), si.uv)) {
+  init_frame(scene, si, material_of(scene, si));
+}
+
+Bsdf::Bsdf(const Scene& scene, const SurfaceInteraction& si, const Material& material,
+           const Bxdf& bxdf)
+    : m_bxdf(bxdf) {
+  init_frame(scene, si, material);
+}
+
+void Bsdf::init_frame(const Scene& scene, const SurfaceInteraction& si, const Material& material) {
   m_ng = unit_or(si.n, Vec3f(0, 0, 1));
-  Vec3f ns = face_forward(unit_or(si.shading_n, m_ng), m_ng);
-  if (auto mapped = normal_mapped_normal(scene, material_of(scene, si), si)) ns = *mapped;
+  // Flat shading (shading_n is n, bit for bit: signed zeros matter to Frame::from_z) gives
+  // ns = m_ng: unit_or(n, m_ng) is m_ng whether or not it falls back, and m_ng faces itself.
+  // Skip the second normalization.
+  const bool flat = std::memcmp(&si.shading_n, &si.n, sizeof(Vec3f)) == 0;
+  Vec3f ns = flat ? m_ng : face_forward(unit_or(si.shading_n, m_ng), m_ng);
+  if (material.normal_texture.valid())
+    if (auto mapped = normal_mapped_normal(scene, material, si)) ns = *mapped;
   m_shading = Frame::from_z(ns);
 }
 
@@ -137,7 +156,7 @@ bool Bsdf::consistent(const Vec3f& wo, const Vec3f& wi, const Vec3f& wo_local,
 Rgb Bsdf::f(const Vec3f& wo, const Vec3f& wi, TransportMode mode) const {
   const Vec3f wo_l = m_shading.to_local(wo), wi_l = m_shading.to_local(wi);
   if (!consistent(wo, wi, wo_l, wi_l)) return Rgb(0.f);
-  const Rgb v = eval(m_bxdf, wo_l, wi_l, mode);
+  const Rgb v = nrlab::eval(m_bxdf, wo_l, wi_l, mode);
   if (!is_valid_value(v)) {
     invalid_values().add();
     return Rgb(0.f);
@@ -154,6 +173,24 @@ float Bsdf::pdf(const Vec3f& wo, const Vec3f& wi, TransportMode mode) const {
     return 0.f;
   }
   return p;
+}
+
+Bsdf::Eval Bsdf::eval(const Vec3f& wo, const Vec3f& wi, TransportMode mode) const {
+  const Vec3f wo_l = m_shading.to_local(wo), wi_l = m_shading.to_local(wi);
+  if (!consistent(wo, wi, wo_l, wi_l)) return {};
+  Eval e;
+  // As f() and pdf(): each invalid value is counted and replaced by 0 on its own.
+  e.f = nrlab::eval(m_bxdf, wo_l, wi_l, mode);
+  if (!is_valid_value(e.f)) {
+    invalid_values().add();
+    e.f = Rgb(0.f);
+  }
+  e.pdf = nrlab::pdf(m_bxdf, wo_l, wi_l, mode);
+  if (!std::isfinite(e.pdf) || e.pdf < 0) {
+    invalid_values().add();
+    e.pdf = 0.f;
+  }
+  return e;
 }
 
 std::optional<BsdfSample> Bsdf::sample(const Vec3f& wo, float uc, const Vec2f& u,

@@ -74,8 +74,16 @@ std::optional<BsdfSample> sample(const Bxdf& bxdf, const Vec3f& wo, float uc, co
                                  TransportMode mode);
 /// flags() of a BxDF.
 uint32_t flags(const Bxdf& bxdf);
+/// True when make_bxdf(scene, material, uv) is the same for every uv: the material reads no
+/// texture (base colour, roughness, metallic, transmission). Its BxDF can then be made once
+/// (MaterialBxdfs).
+bool bxdf_is_constant(const Material& material);
 /// to_string() of a BxDF.
 std::string to_string(const Bxdf& bxdf);
+
+/// The material of si in `scene`, or the default Material (grey diffuse) for an index outside
+/// the scene's list.
+const Material& material_of(const Scene& scene, const SurfaceInteraction& si);
 
 /// A BxDF with its shading frame and geometric normal, in world space. Directions are unit
 /// world-space vectors pointing away from the surface.
@@ -89,6 +97,10 @@ class Bsdf {
   /// From parts: `shading` is an orthonormal frame whose n lies in geometric_normal's
   /// hemisphere (unit).
   Bsdf(const Bxdf& bxdf, const Frame& shading, const Vec3f& geometric_normal);
+  /// Bsdf(scene, si) with the BxDF given (make_bxdf(scene, material of si, si.uv), which
+  /// MaterialBxdfs caches for untextured materials): the frame is built the same way.
+  Bsdf(const Scene& scene, const SurfaceInteraction& si, const Material& material,
+       const Bxdf& bxdf);
 
   /// f(wo, wi) without the cosine; zero for specular lobes and across the geometric surface
   /// in the wrong sense (see the file comment).
@@ -96,6 +108,13 @@ class Bsdf {
   /// Solid-angle density with which sample() draws the non-delta direction wi (before it drops
   /// samples of zero value); 0 where f() is zeroed by the geometric test.
   float pdf(const Vec3f& wo, const Vec3f& wi, TransportMode mode = TransportMode::Radiance) const;
+  /// f() and pdf() together, with one change of frame and one geometric test (what light
+  /// sampling with MIS needs); the same values, bit for bit, as the two calls.
+  struct Eval {
+    Rgb f{0.f};
+    float pdf = 0.f;
+  };
+  Eval eval(const Vec3f& wo, const Vec3f& wi, TransportMode mode = TransportMode::Radiance) const;
   /// Samples wi (world space in the result). nullopt when the sample has no contribution.
   std::optional<BsdfSample> sample(const Vec3f& wo, float uc, const Vec2f& u,
                                    TransportMode mode = TransportMode::Radiance) const;
@@ -112,6 +131,8 @@ class Bsdf {
   /// True when (wo, wi) is a reflection or a transmission for both normals (see above).
   bool consistent(const Vec3f& wo, const Vec3f& wi, const Vec3f& wo_local,
                   const Vec3f& wi_local) const;
+  /// The geometric and shading normals of Bsdf(scene, si) (the frame's part of it).
+  void init_frame(const Scene& scene, const SurfaceInteraction& si, const Material& material);
 
   Bxdf m_bxdf;
   Frame m_shading;

@@ -36,8 +36,17 @@ Distribution1D::Distribution1D(std::span<const float> f, float min, float max)
 
 int Distribution1D::find_offset(double u) const {
   // The last boundary at or below u; zero-width pieces before it are skipped automatically.
-  auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), u);
-  auto o = static_cast<int>(it - m_cdf.begin()) - 1;
+  // A few pieces (light selection in small scenes) are counted without branches: the number
+  // of boundaries <= u is upper_bound's position, as the cdf is sorted.
+  const size_t n = m_cdf.size();
+  int o;
+  if (n <= kLinearSearchMax) {
+    o = -1;
+    for (size_t i = 0; i < n; ++i) o += m_cdf[i] <= u ? 1 : 0;
+  } else {
+    auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), u);
+    o = static_cast<int>(it - m_cdf.begin()) - 1;
+  }
   return clamp(o, 0, size() - 1);
 }
 

@@ -66,6 +66,8 @@ class Distribution1D {
  private:
   /// The piece whose cdf interval [cdf[o], cdf[o+1]) contains u.
   int find_offset(double u) const;
+  /// Up to this many cdf values, find_offset() scans instead of bisecting.
+  static constexpr size_t kLinearSearchMax = 16;
 
   std::vector<float> m_func;
   std::vector<double> m_cdf;

@@ -9,7 +9,12 @@
 // hash(seed, digit position, leading input digits), so no tables are needed.
 #pragma once
 
+#include <array>
 #include <cstdint>
+
+#if defined(__GFNI__)
+#include <immintrin.h>
+#endif
 
 #include "core/sampling/hash.h"
 
@@ -22,12 +27,19 @@ namespace nrlab {
 uint32_t permutation_element(uint32_t i, uint32_t n, uint64_t seed);
 
 /// The bits of `v` in reverse order (bit 0 becomes bit 31). Inline: the samplers call it for
-/// every coordinate.
+/// every coordinate. With GFNI one affine transform over GF(2) mirrors the bits of every byte
+/// (3 instructions instead of 13); the byte swap does the rest. Both give the same result.
 inline uint32_t reverse_bits(uint32_t v) {
+#if defined(__GFNI__)
+  const __m128i x = _mm_gf2p8affine_epi64_epi8(_mm_cvtsi32_si128(static_cast<int>(v)),
+                                               _mm_set1_epi64x(0x8040201008040201ll), 0);
+  return __builtin_bswap32(static_cast<uint32_t>(_mm_cvtsi128_si32(x)));
+#else
   v = __builtin_bswap32(v);
   v = ((v >> 4) & 0x0f0f0f0fu) | ((v & 0x0f0f0f0fu) << 4);
   v = ((v >> 2) & 0x33333333u) | ((v & 0x33333333u) << 2);
   return ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
+#endif
 }
 
 /// A 32-bit binary fraction in [0, 1) as a float in [0, 1): the top 24 bits times 2^-24, so
@@ -47,16 +59,26 @@ uint32_t owen_scramble_base2(uint32_t v, uint64_t seed, int n_bits = 32);
 /// bijection, so output digit k depends only on input digits 0..k and each level is a
 /// permutation — the property that preserves (t, m, s)-nets. About ten instructions instead of
 /// one hash per digit; the sobol sampler uses it.
-inline uint32_t fast_owen_scramble_base2(uint32_t v, uint64_t seed) {
-  const auto s = static_cast<uint32_t>(mix_bits(seed ^ 0x2545f4914f6cdd1dull));
-  v = reverse_bits(v);
+///
+/// Split in two for callers that keep their values bit-reversed between steps (the sobol
+/// sampler): fast_owen_scramble_base2(v, seed) ==
+/// reverse_bits(fast_owen_scramble_reversed(reverse_bits(v), fast_owen_key(seed))).
+inline uint32_t fast_owen_key(uint64_t seed) {
+  return static_cast<uint32_t>(mix_bits(seed ^ 0x2545f4914f6cdd1dull));
+}
+/// The scramble on a bit-reversed fraction (first digit in bit 0), with the key of
+/// fast_owen_key(); the result is bit-reversed too.
+inline uint32_t fast_owen_scramble_reversed(uint32_t v, uint32_t key) {
   // x ^= x * even and x *= odd only move information upwards; x += s carries upwards.
   v ^= v * 0x3d20adeau;
-  v += s;
-  v *= (s >> 16) | 1u;
+  v += key;
+  v *= (key >> 16) | 1u;
   v ^= v * 0x05526c56u;
   v ^= v * 0x53a22864u;
-  return reverse_bits(v);
+  return v;
+}
+inline uint32_t fast_owen_scramble_base2(uint32_t v, uint64_t seed) {
+  return reverse_bits(fast_owen_scramble_reversed(reverse_bits(v), fast_owen_key(seed)));
 }
 
 /// Dimension 0 (van der Corput) and dimension 1 of the Sobol sequence as 32-bit fractions.
@@ -70,6 +92,34 @@ inline uint32_t sobol_dim1_bits(uint32_t index) {
   for (; index != 0; index >>= 1, v ^= v >> 1)
     if (index & 1u) bits ^= v;
   return bits;
+}
+
+namespace detail {
+/// reverse_bits(sobol_dim1_bits(b << (8 k))) for every byte b and k = 0..3.
+inline constexpr std::array<std::array<uint32_t, 256>, 4> kSobolDim1Reversed = [] {
+  std::array<std::array<uint32_t, 256>, 4> t{};
+  // Column j of the generator matrix (the image of index bit j), reversed: bit 31 - i of the
+  // column becomes bit i, so v ^= v >> 1 becomes v ^= v << 1.
+  uint32_t col[32] = {};
+  uint32_t v = 1u;
+  for (int j = 0; j < 32; ++j, v ^= v << 1) col[j] = v;
+  for (int k = 0; k < 4; ++k)
+    for (uint32_t b = 0; b < 256; ++b) {
+      uint32_t bits = 0;
+      for (int j = 0; j < 8; ++j)
+        if (b & (1u << j)) bits ^= col[8 * k + j];
+      t[static_cast<size_t>(k)][b] = bits;
+    }
+  return t;
+}();
+}  // namespace detail
+
+/// reverse_bits(sobol_dim1_bits(index)) by table: the generator matrix is linear over GF(2),
+/// so the bytes of the index contribute independently (four loads, no data-dependent branch).
+inline uint32_t sobol_dim1_bits_reversed(uint32_t index) {
+  const auto& t = detail::kSobolDim1Reversed;
+  return t[0][index & 0xffu] ^ t[1][(index >> 8) & 0xffu] ^ t[2][(index >> 16) & 0xffu] ^
+         t[3][index >> 24];
 }
 
 /// Point `index` of Sobol dimension `dim` (0 or 1), Owen-scrambled with `seed`; in [0, 1).

@@ -2,6 +2,7 @@
 // code which needs one particular sampler (a test, a light-baking pass) can build it directly.
 #pragma once
 
+#include "core/sampling/lowdiscrepancy.h"
 #include "core/sampling/pcg32.h"
 #include "core/sampling/sampler.h"
 
@@ -101,13 +102,22 @@ class SobolSampler final : public Sampler {
 
   int samples_per_pixel() const override { return m_config.spp; }
   void start_pixel_sample(Vec2i pixel, int sample_index, int dimension = 0) override;
+  // The draws are inline so that callers holding a SobolSampler (the path tracer picks its
+  // instance by sampler type) inline them; through Sampler& they stay virtual calls.
   float get_1d() override;
   Vec2f get_2d() override;
-  Vec2f get_pixel_2d() override;
+  Vec2f get_pixel_2d() override { return sample_2d(0); }
   std::unique_ptr<Sampler> clone() const override;
   std::string to_string() const override;
 
  private:
+  /// The seed of one dimension of one pixel sample: one mix of the pixel's hash.
+  static uint64_t dimension_seed(uint64_t pixel_hash, int dimension) {
+    return mix_bits(pixel_hash ^ (static_cast<uint64_t>(dimension) * 0x9e3779b97f4a7c15ull));
+  }
+  // The scrambler mixes its seed again, so the coordinates' seeds differ by constants.
+  static constexpr uint64_t kSeedX = 0x5bd1e9955bd1e995ull, kSeedY = 0xc2b2ae3d27d4eb4full;
+
   Vec2f sample_2d(int dimension) const;
   /// The sample index seen by the draw seeded `dimension_seed`: a seeded permutation of [0, spp).
   uint32_t shuffled_index(uint64_t dimension_seed) const;
@@ -116,7 +126,53 @@ class SobolSampler final : public Sampler {
   int m_log2_spp = -1;        ///< log2(spp) when spp is a power of two, else -1
   uint64_t m_pixel_hash = 0;  ///< hash(pixel, seed), computed once per pixel sample
   int m_sample_index = 0;
+  /// With spp = 2^m (m > 0): reverse_bits(sample index << (32 - m)), the input of the index
+  /// shuffle's scramble, which is the same for every dimension of the sample.
+  uint32_t m_index_reversed = 0;
   int m_dimension = 2;
 };
+
+// Every value below equals pbrt-style sobol_sample(shuffled_index, dim, seed) on the
+// nested-scrambled index, computed with the bit reversals that cancel removed: the index
+// shuffle's scramble starts from the reversed index (kept per sample), dimension 0's bits are
+// the reversed index, which the scrambler reverses back, and dimension 1's reversed bits come
+// from a table (sobol_dim1_bits_reversed()).
+
+inline uint32_t SobolSampler::shuffled_index(uint64_t dimension_seed) const {
+  // With spp = 2^m, a nested scramble of the m-bit index is a permutation of [0, spp) at a
+  // fraction of permutation_element's cost; any other spp takes the general permutation.
+  if (m_log2_spp == 0) return 0;
+  if (m_log2_spp > 0)
+    return reverse_bits(
+               fast_owen_scramble_reversed(m_index_reversed, fast_owen_key(dimension_seed))) >>
+           (32 - m_log2_spp);
+  return permutation_element(static_cast<uint32_t>(m_sample_index),
+                             static_cast<uint32_t>(m_config.spp), dimension_seed);
+}
+
+inline float SobolSampler::get_1d() {
+  // Shuffle which of the first spp points this sample gets, then scramble the point.
+  const uint64_t h = dimension_seed(m_pixel_hash, m_dimension++);
+  const uint32_t index = shuffled_index(h);
+  return fixed_to_float(
+      reverse_bits(fast_owen_scramble_reversed(index, fast_owen_key(h ^ kSeedX))));
+}
+
+inline Vec2f SobolSampler::sample_2d(int dimension) const {
+  // One shuffled index for both coordinates keeps the pair a (0, 2)-sequence; each coordinate
+  // gets its own scramble.
+  const uint64_t h = dimension_seed(m_pixel_hash, dimension);
+  const uint32_t index = shuffled_index(h);
+  const uint32_t x = fast_owen_scramble_reversed(index, fast_owen_key(h ^ kSeedX));
+  const uint32_t y =
+      fast_owen_scramble_reversed(sobol_dim1_bits_reversed(index), fast_owen_key(h ^ kSeedY));
+  return {fixed_to_float(reverse_bits(x)), fixed_to_float(reverse_bits(y))};
+}
+
+inline Vec2f SobolSampler::get_2d() {
+  const Vec2f p = sample_2d(m_dimension);
+  m_dimension += 2;
+  return p;
+}
 
 }  // namespace nrlab

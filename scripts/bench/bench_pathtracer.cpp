@@ -26,7 +26,8 @@ namespace nrlab {
 namespace {
 
 struct RenderTiming {
-  double seconds = 0;  ///< best wall time of the render loop
+  double seconds = 0;      ///< best wall time of the render loop
+  double cpu_seconds = 0;  ///< best process CPU time of the render loop (all threads)
   int64_t paths = 0, rays = 0;
   std::string effects;
 };
@@ -39,7 +40,7 @@ RenderTiming time_render(const Scene& scene, const EmbreeScene& accel, const Lig
                          const Camera& camera, const std::string& integrator_yaml,
                          const PathTracerBenchOptions& o) {
   RenderTiming t;
-  t.seconds = 1e30;
+  t.seconds = t.cpu_seconds = 1e30;
   for (int rep = 0; rep < std::max(1, o.repetitions); ++rep) {
     auto integrator = create_integrator(yaml(integrator_yaml));
     auto sampler = create_sampler(yaml(format("type: sobol\nspp: {}\n", o.spp)));
@@ -47,7 +48,10 @@ RenderTiming time_render(const Scene& scene, const EmbreeScene& accel, const Lig
     ro.spp = o.spp;
     ro.progress = false;
     RenderContext ctx{scene, accel, camera, &lights};
+    const double cpu0 = process_cpu_seconds();
     RenderResult r = render(ctx, *integrator, *sampler, PixelFilter{}, ro);
+    // Includes prepare() and the tile loop's set-up, which are negligible next to the render.
+    t.cpu_seconds = std::min(t.cpu_seconds, process_cpu_seconds() - cpu0);
     if (r.seconds < t.seconds) {
       t.seconds = r.seconds;
       t.paths = r.counters.camera_rays;
@@ -138,8 +142,16 @@ int run_pathtracer_bench(const PathTracerBenchOptions& o) {
               batched.best);
   std::printf(
       "  path tracer rays/s / raw Embree rays/s = %.2f (single-ray), %.2f (batched); goal >= "
-      "0.6\n\n",
+      "0.6\n",
       pt_rays / single.best, pt_rays / batched.best);
+  // The same ratio per CPU second: wall-clock figures taken minutes apart on a loaded machine
+  // can disagree by a factor of two, CPU time is disturbed far less.
+  const double pt_rays_cpu = static_cast<double>(analyzed.rays) / analyzed.cpu_seconds * 1e-6;
+  std::printf(
+      "  per CPU second: path tracer %.2f Mrays/s, raw Embree %.2f (single-ray), %.2f (batched); "
+      "ratio %.2f (single-ray), %.2f (batched)\n\n",
+      pt_rays_cpu, single.per_cpu_second, batched.per_cpu_second,
+      pt_rays_cpu / single.per_cpu_second, pt_rays_cpu / batched.per_cpu_second);
 
   // 3. Embree's tutorial path tracer on the scene exported as OBJ.
   if (!o.embree_pathtracer.empty()) {

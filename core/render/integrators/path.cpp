@@ -10,18 +10,22 @@
 // refraction_events so tests can see that it never runs.
 #include <array>
 #include <cmath>
+#include <typeinfo>
 
 #include "core/accel/embree_scene.h"
 #include "core/accel/interaction.h"
+#include "core/base/check.h"
 #include "core/base/format.h"
 #include "core/base/log.h"
 #include "core/base/strings.h"
 #include "core/bsdf/bsdf.h"
+#include "core/bsdf/material_bxdfs.h"
 #include "core/config/config.h"
 #include "core/lights/light.h"
 #include "core/render/effects.h"
 #include "core/render/integrator.h"
 #include "core/sampling/sampler.h"
+#include "core/sampling/samplers.h"
 #include "core/scene/scene.h"
 
 namespace nrlab {
@@ -57,10 +61,11 @@ struct PathOptions {
   bool visible_emitters = true;
 };
 
-/// One camera path. Compiled once per combination of the feature bits F (see the file comment).
-template <uint32_t F>
-LiSample path_li(const PathOptions& o, const Ray& camera_ray, Sampler& sampler,
-                 const RenderContext& ctx, IntegratorCounters& counters) {
+/// One camera path. Compiled once per combination of the feature bits F (see the file comment)
+/// and sampler type: SamplerT = SobolSampler (final, inline draws) or the Sampler interface.
+template <uint32_t F, class SamplerT>
+LiSample path_li(const PathOptions& o, const MaterialBxdfs& bxdfs, const Ray& camera_ray,
+                 SamplerT& sampler, const RenderContext& ctx, IntegratorCounters& counters) {
   constexpr bool kHasArea = (F & kArea) != 0;
   constexpr bool kHasDelta = (F & kDelta) != 0;
   constexpr bool kHasEnv = (F & kEnv) != 0;
@@ -146,7 +151,7 @@ LiSample path_li(const PathOptions& o, const Ray& camera_ray, Sampler& sampler,
 
     // --- Scatter
     // -----------------------------------------------------------------------------------
-    Bsdf bsdf(ctx.scene, si);
+    Bsdf bsdf = bxdfs.bsdf(si);
     const Vec3f wo = si.wo;
     const Vec3f ns = bsdf.shading_frame().n;
     ++counters.bounces;
@@ -162,7 +167,8 @@ LiSample path_li(const PathOptions& o, const Ray& camera_ray, Sampler& sampler,
           ++counters.light_samples;
           if (auto ls = lights.sample_li(light, lctx, u_point);
               ls && ls->pdf > 0 && max_component(ls->L) > 0) {
-            Rgb f = bsdf.f(wo, ls->wi) * std::fabs(dot(ls->wi, ns));
+            const Bsdf::Eval e = bsdf.eval(wo, ls->wi);
+            Rgb f = e.f * std::fabs(dot(ls->wi, ns));
             if (max_component(f) > 0) {
               Ray shadow =
                   std::isinf(ls->distance) ? spawn_ray(si, ls->wi) : spawn_ray_to(si, ls->p_light);
@@ -174,8 +180,7 @@ LiSample path_li(const PathOptions& o, const Ray& camera_ray, Sampler& sampler,
                   L += beta * f * ls->L / pmf;
                 } else {
                   float light_pdf = pmf * ls->pdf;
-                  L += beta * f * ls->L *
-                       (weight_light(light_pdf, bsdf.pdf(wo, ls->wi)) / light_pdf);
+                  L += beta * f * ls->L * (weight_light(light_pdf, e.pdf) / light_pdf);
                 }
               }
             }
@@ -227,15 +232,20 @@ LiSample path_li(const PathOptions& o, const Ray& camera_ray, Sampler& sampler,
   return out;
 }
 
-using LiFn = LiSample (*)(const PathOptions&, const Ray&, Sampler&, const RenderContext&,
-                          IntegratorCounters&);
+template <class SamplerT>
+using LiFn = LiSample (*)(const PathOptions&, const MaterialBxdfs&, const Ray&, SamplerT&,
+                          const RenderContext&, IntegratorCounters&);
 
-template <size_t... I>
-constexpr std::array<LiFn, sizeof...(I)> make_table(std::index_sequence<I...>) {
-  return {&path_li<static_cast<uint32_t>(I)>...};
+template <class SamplerT, size_t... I>
+constexpr std::array<LiFn<SamplerT>, sizeof...(I)> make_table(std::index_sequence<I...>) {
+  return {&path_li<static_cast<uint32_t>(I), SamplerT>...};
 }
-/// Every specialization, indexed by its feature bits.
-constexpr std::array<LiFn, 32> kPathTable = make_table(std::make_index_sequence<32>{});
+/// Every specialization, indexed by its feature bits: for any sampler, and for the sobol
+/// sampler (the default of every render config), whose draws then inline.
+constexpr std::array<LiFn<Sampler>, 32> kPathTable =
+    make_table<Sampler>(std::make_index_sequence<32>{});
+constexpr std::array<LiFn<SobolSampler>, 32> kSobolPathTable =
+    make_table<SobolSampler>(std::make_index_sequence<32>{});
 
 class PathIntegrator : public Integrator {
  public:
@@ -273,9 +283,11 @@ class PathIntegrator : public Integrator {
         log_warn("effect '{}' is forced off although the scene needs it: the image is biased",
                  name);
     }
+    m_bxdfs = MaterialBxdfs(ctx.scene);
     m_options.caustics = m_effects.caustics;
     m_options.visible_emitters = m_effects.visible_emitters;
     m_li = kPathTable[m_effects.specialization_bits() & kAllFeatures];
+    m_li_sobol = kSobolPathTable[m_effects.specialization_bits() & kAllFeatures];
   }
 
   bool needs_lights() const override { return true; }
@@ -283,7 +295,12 @@ class PathIntegrator : public Integrator {
 
   LiSample li(const Ray& ray, Sampler& sampler, const RenderContext& ctx,
               IntegratorCounters& counters) const override {
-    return m_li(m_options, ray, sampler, ctx, counters);
+    NR_CHECK_MSG(m_bxdfs.scene() == &ctx.scene, "li() before prepare() on this scene");
+    // A type_info comparison per path (a pointer compare for the same type) buys inlined draws.
+    if (typeid(sampler) == typeid(SobolSampler))
+      return m_li_sobol(m_options, m_bxdfs, ray, static_cast<SobolSampler&>(sampler), ctx,
+                        counters);
+    return m_li(m_options, m_bxdfs, ray, sampler, ctx, counters);
   }
 
   std::string name() const override { return m_direct_only ? "direct" : "path"; }
@@ -299,7 +316,9 @@ class PathIntegrator : public Integrator {
   PathOptions m_options;
   std::vector<std::pair<std::string, bool>> m_forced;
   Effects m_effects;
-  LiFn m_li = kPathTable[kAllFeatures];
+  MaterialBxdfs m_bxdfs;  ///< the BxDFs of the untextured materials of the prepared scene
+  LiFn<Sampler> m_li = kPathTable[kAllFeatures];
+  LiFn<SobolSampler> m_li_sobol = kSobolPathTable[kAllFeatures];
 };
 
 }  // namespace

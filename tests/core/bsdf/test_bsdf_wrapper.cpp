@@ -2,11 +2,13 @@
 // shading normal says (no light through an opaque surface, no negative values), samples agree
 // with f() and pdf(), textures are looked up at the surface point, normal maps tilt the
 // shading frame the way glTF specifies, and bad inputs fall back to safe frames.
+#include <array>
 #include <cmath>
 #include <memory>
 
 #include "core/accel/hit.h"
 #include "core/bsdf/bsdf.h"
+#include "core/bsdf/material_bxdfs.h"
 #include "core/bsdf/normal_map.h"
 #include "core/sampling/pcg32.h"
 #include "core/sampling/warp.h"
@@ -297,6 +299,51 @@ TEST(Bsdf, BadNormalsFallBack) {
   si.n = Vec3f(0, 0, 1);
   si.shading_n = normalize(Vec3f(0.1f, 0, -1));
   EXPECT_GT(Bsdf(empty, si).shading_frame().n.z, 0.f);
+}
+
+/// Bit patterns of an Rgb (EXPECT_EQ on floats would accept -0 == +0).
+std::array<uint32_t, 3> bits(const Rgb& c) {
+  return {float_to_bits(c.x), float_to_bits(c.y), float_to_bits(c.z)};
+}
+
+TEST(MaterialBxdfs, BuildsTheSameBsdfsAsTheSceneBitForBit) {
+  // Every representative material, plus a textured one (not cached) and a bad index (the
+  // default material); flat and smooth shading normals.
+  Scene s = quad_scene(make_material(MaterialType::Diffuse));
+  s.materials.clear();
+  for (const MaterialCase& mc : all_representative_materials()) s.materials.push_back(mc.material);
+  Material textured = make_material(MaterialType::Diffuse);
+  textured.base_color_texture.texture = add_texture(s, 2, 1, {Rgb(0.2f), Rgb(0.9f, 0.1f, 0.5f)});
+  s.materials.push_back(textured);
+  const MaterialBxdfs cache(s);
+  EXPECT_EQ(cache.constant_count(), s.materials.size() - 1);
+  Pcg32 rng(3, 9);
+  for (int m = -1; m <= static_cast<int>(s.materials.size()); ++m) {
+    for (bool smooth : {false, true}) {
+      SurfaceInteraction si = quad_hit({rng.next_float(), rng.next_float()});
+      si.material = m;
+      if (smooth) si.shading_n = normalize(Vec3f(0.2f, -0.1f, 1.f));
+      const Bsdf a(s, si), b = cache.bsdf(si);
+      EXPECT_EQ(a.to_string(), b.to_string());
+      for (int i = 0; i < 200; ++i) {
+        const Vec3f wo = random_direction(rng), wi = random_direction(rng);
+        ASSERT_EQ(bits(a.f(wo, wi)), bits(b.f(wo, wi))) << m;
+        ASSERT_EQ(float_to_bits(a.pdf(wo, wi)), float_to_bits(b.pdf(wo, wi))) << m;
+        // The fused evaluation gives f() and pdf() exactly.
+        const Bsdf::Eval e = b.eval(wo, wi);
+        ASSERT_EQ(bits(e.f), bits(a.f(wo, wi))) << m;
+        ASSERT_EQ(float_to_bits(e.pdf), float_to_bits(a.pdf(wo, wi))) << m;
+        const float uc = rng.next_float(), u0 = rng.next_float(), u1 = rng.next_float();
+        const auto sa = a.sample(wo, uc, {u0, u1}), sb = b.sample(wo, uc, {u0, u1});
+        ASSERT_EQ(sa.has_value(), sb.has_value()) << m;
+        if (sa) {
+          ASSERT_EQ(bits(sa->f), bits(sb->f)) << m;
+          ASSERT_EQ(bits(sa->wi), bits(sb->wi)) << m;
+          ASSERT_EQ(float_to_bits(sa->pdf), float_to_bits(sb->pdf)) << m;
+        }
+      }
+    }
+  }
 }
 
 }  // namespace

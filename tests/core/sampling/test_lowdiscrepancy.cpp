@@ -145,6 +145,25 @@ TEST(LowDiscrepancy, SobolFirstTwoDimensionsAreA02Sequence) {
   EXPECT_NE(owen_scramble_base2(0x12345678u, 1), owen_scramble_base2(0x12345678u, 2));
 }
 
+TEST(LowDiscrepancy, BitReversalAndTheReversedSobolTableMatchTheirDefinitions) {
+  // reverse_bits() (GFNI or shifts) against a loop; the dimension-1 table against the
+  // recurrence; and the split scrambler against the whole one.
+  uint64_t x = 0x853c49e6748fea9bull;
+  for (int k = 0; k < 20000; ++k) {
+    x = mix_bits(x + 1);
+    const auto v = static_cast<uint32_t>(x);
+    uint32_t naive = 0;
+    for (int b = 0; b < 32; ++b) naive |= ((v >> b) & 1u) << (31 - b);
+    ASSERT_EQ(reverse_bits(v), naive) << v;
+    // Small indices (what samplers use) and arbitrary ones.
+    for (uint32_t i : {v & 0xffu, v & 0xffffu, v}) {
+      ASSERT_EQ(sobol_dim1_bits_reversed(i), reverse_bits(sobol_dim1_bits(i))) << i;
+    }
+    ASSERT_EQ(fast_owen_scramble_base2(v, x >> 7),
+              reverse_bits(fast_owen_scramble_reversed(reverse_bits(v), fast_owen_key(x >> 7))));
+  }
+}
+
 TEST(LowDiscrepancy, Primes) {
   EXPECT_EQ(prime(0), 2);
   EXPECT_EQ(prime(1), 3);

@@ -261,6 +261,66 @@ TEST(SobolSampler, PowerOfTwoSppGivesA02NetPerPixelAndDimension) {
   }
 }
 
+/// The sobol sampler's values written out with the public building blocks, the way they are
+/// defined (the sampler computes them with the redundant bit reversals removed).
+struct ReferenceSobol {
+  int spp;
+  uint64_t seed;
+  uint64_t pixel_hash = 0;
+  uint32_t index = 0;
+
+  void start(Vec2i pixel, int i) {
+    pixel_hash = hash(pixel, seed);
+    index = static_cast<uint32_t>(i);
+  }
+  uint64_t dimension_seed(int d) const {
+    return mix_bits(pixel_hash ^ (static_cast<uint64_t>(d) * 0x9e3779b97f4a7c15ull));
+  }
+  uint32_t shuffled(uint64_t h) const {
+    const auto n = static_cast<uint32_t>(spp);
+    if (n == 1) return 0;
+    if ((n & (n - 1)) == 0) {
+      const int m = __builtin_ctz(n);
+      return fast_owen_scramble_base2(index << (32 - m), h) >> (32 - m);
+    }
+    return permutation_element(index, n, h);
+  }
+  Vec2f sample_2d(int d) const {
+    const uint64_t h = dimension_seed(d);
+    const uint32_t i = shuffled(h);
+    return {sobol_sample(i, 0, h ^ 0x5bd1e9955bd1e995ull),
+            sobol_sample(i, 1, h ^ 0xc2b2ae3d27d4eb4full)};
+  }
+  float sample_1d(int d) const {
+    const uint64_t h = dimension_seed(d);
+    return sobol_sample(shuffled(h), 0, h ^ 0x5bd1e9955bd1e995ull);
+  }
+};
+
+TEST(SobolSampler, MatchesItsDefinitionBitForBit) {
+  for (int spp : {1, 2, 8, 64, 1024, 3, 6, 100}) {
+    for (uint64_t seed : {0ull, 7ull}) {
+      SobolSampler s({spp, seed});
+      ReferenceSobol ref{spp, seed};
+      for (Vec2i pixel : {Vec2i(0, 0), Vec2i(5, 3), Vec2i(511, 200)}) {
+        for (int i : {0, spp / 3, spp / 2, spp - 1}) {
+          s.start_pixel_sample(pixel, i);
+          ref.start(pixel, i);
+          const Vec2f p = s.get_pixel_2d(), p_ref = ref.sample_2d(0);
+          ASSERT_EQ(p.x, p_ref.x);
+          ASSERT_EQ(p.y, p_ref.y);
+          for (int d = 2; d < 40; d += 3) {
+            ASSERT_EQ(s.get_1d(), ref.sample_1d(d)) << "spp " << spp << " dimension " << d;
+            const Vec2f q = s.get_2d(), q_ref = ref.sample_2d(d + 1);
+            ASSERT_EQ(q.x, q_ref.x) << "spp " << spp << " dimension " << d + 1;
+            ASSERT_EQ(q.y, q_ref.y) << "spp " << spp << " dimension " << d + 2;
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(HaltonSampler, EachDimensionIsStratifiedInItsBase) {
   // Dimension d uses base prime(d): base^m samples hit each of base^m intervals once.
   for (auto [spp, dim] : {std::pair{8, 0}, {9, 1}, {25, 2}, {49, 3}}) {

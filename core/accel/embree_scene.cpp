@@ -261,19 +261,6 @@ std::string EmbreeScene::to_string() const {
 // --- Hit conversion
 // -------------------------------------------------------------------------------
 
-Vec3f EmbreeScene::Impl::world_normal(const InstanceRecord& inst, const Vec3f& ng) const {
-  // Normals transform with the inverse transpose; for baked geometry Ng is already world space.
-  Vec3f n = inst.baked ? ng : inst.world_from_object.normal(ng);
-  // Scale by the largest component first: |Ng| is twice the triangle's area and may square to
-  // an overflow (huge triangles) or underflow (tiny ones).
-  const float m = max_component(abs(n));
-  // Degenerate triangles never reach Embree, so this needs an instance scale extreme enough
-  // for the normal transform to under- or overflow. Any unit vector beats a NaN there.
-  if (!(m > 0) || !std::isfinite(m)) return Vec3f(0, 0, 1);
-  n = n / m;
-  return normalize(n) * inst.orientation;
-}
-
 void EmbreeScene::Impl::world_triangle(uint32_t instance, uint32_t triangle, Vec3f out[3]) const {
   const InstanceRecord& inst = instances[instance];
   const GeometryRecord& g = geometries[static_cast<size_t>(inst.geometry)];
@@ -281,19 +268,6 @@ void EmbreeScene::Impl::world_triangle(uint32_t instance, uint32_t triangle, Vec
   const uint32_t idx[3] = {t.x, t.y, t.z};
   for (int k = 0; k < 3; ++k)
     out[k] = inst.baked ? g.positions[idx[k]] : inst.world_from_object.point(g.positions[idx[k]]);
-}
-
-Hit EmbreeScene::Impl::make_hit(float t, unsigned geom_id, unsigned inst_id, unsigned prim_id,
-                                float u, float v, const Vec3f& ng) const {
-  Hit h;
-  h.t = t;
-  h.instance = instance_of(geom_id, inst_id);
-  const InstanceRecord& inst = instances[h.instance];
-  h.triangle = triangle_of(inst, prim_id);
-  h.u = u;
-  h.v = v;
-  h.normal = world_normal(inst, ng);
-  return h;
 }
 
 }  // namespace nrlab

@@ -76,6 +76,30 @@ struct EmbreeScene::Impl {
                const Vec3f& ng) const;
 };
 
+// Inline: every single-ray query converts its hit (embree_queries.cpp).
+inline Vec3f EmbreeScene::Impl::world_normal(const InstanceRecord& inst, const Vec3f& ng) const {
+  // Normals transform with the inverse transpose; for baked geometry Ng is already world space.
+  const Vec3f n = inst.baked ? ng : inst.world_from_object.normal(ng);
+  // |Ng| is twice the triangle's area and may square to an overflow (huge triangles) or
+  // underflow (tiny ones): unit_vector() scales those by the largest component first.
+  // Degenerate triangles never reach Embree, so a zero normal needs an instance scale extreme
+  // enough for the normal transform to under- or overflow. Any unit vector beats a NaN there.
+  return unit_vector(n, Vec3f(0, 0, 1)) * inst.orientation;
+}
+
+inline Hit EmbreeScene::Impl::make_hit(float t, unsigned geom_id, unsigned inst_id,
+                                       unsigned prim_id, float u, float v, const Vec3f& ng) const {
+  Hit h;
+  h.t = t;
+  h.instance = instance_of(geom_id, inst_id);
+  const InstanceRecord& inst = instances[h.instance];
+  h.triangle = triangle_of(inst, prim_id);
+  h.u = u;
+  h.v = v;
+  h.normal = world_normal(inst, ng);
+  return h;
+}
+
 /// Per-thread buffered counts for single queries (embree_queries.cpp): an atomic add per query
 /// on a counter shared by all threads costs a contended cache line each time, a sizeable part
 /// of a ~150 ns ray. They reach the named counters every 256 events, at thread exit and on

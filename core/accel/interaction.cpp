@@ -101,8 +101,7 @@ SurfaceInteraction EmbreeScene::interaction(const Ray& ray, const Hit& hit) cons
   si.uv = mesh.uvs.empty() ? Vec2f(b1, b2)
                            : mesh.uvs[tri.x] * b0 + mesh.uvs[tri.y] * b1 + mesh.uvs[tri.z] * b2;
   si.front_face = dot(ray.d, si.n) < 0.f;
-  const float m = max_component(abs(ray.d));
-  si.wo = m > 0 && std::isfinite(m) ? -normalize(ray.d / m) : Vec3f(0.f);
+  si.wo = unit_vector(-ray.d, Vec3f(0.f));
   return si;
 }
 

@@ -144,15 +144,6 @@ void Bsdf::init_frame(const Scene& scene, const SurfaceInteraction& si, const Ma
 Bsdf::Bsdf(const Bxdf& bxdf, const Frame& shading, const Vec3f& geometric_normal)
     : m_bxdf(bxdf), m_shading(shading), m_ng(geometric_normal) {}
 
-bool Bsdf::consistent(const Vec3f& wo, const Vec3f& wi, const Vec3f& wo_local,
-                      const Vec3f& wi_local) const {
-  const float go = dot(wo, m_ng), gi = dot(wi, m_ng);
-  if (go == 0 || gi == 0 || wo_local.z == 0 || wi_local.z == 0) return false;
-  const bool geometric_reflection = (go > 0) == (gi > 0);
-  const bool shading_reflection = (wo_local.z > 0) == (wi_local.z > 0);
-  return geometric_reflection == shading_reflection;
-}
-
 Rgb Bsdf::f(const Vec3f& wo, const Vec3f& wi, TransportMode mode) const {
   const Vec3f wo_l = m_shading.to_local(wo), wi_l = m_shading.to_local(wi);
   if (!consistent(wo, wi, wo_l, wi_l)) return Rgb(0.f);

@@ -139,4 +139,14 @@ class Bsdf {
   Vec3f m_ng;
 };
 
+// Inline: f(), pdf(), eval() and sample() each test every pair of directions.
+inline bool Bsdf::consistent(const Vec3f& wo, const Vec3f& wi, const Vec3f& wo_local,
+                             const Vec3f& wi_local) const {
+  const float go = dot(wo, m_ng), gi = dot(wi, m_ng);
+  if (go == 0 || gi == 0 || wo_local.z == 0 || wi_local.z == 0) return false;
+  const bool geometric_reflection = (go > 0) == (gi > 0);
+  const bool shading_reflection = (wo_local.z > 0) == (wi_local.z > 0);
+  return geometric_reflection == shading_reflection;
+}
+
 }  // namespace nrlab

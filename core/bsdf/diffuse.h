@@ -4,6 +4,7 @@
 #include <string>
 
 #include "core/bsdf/bxdf_common.h"
+#include "core/sampling/warp.h"
 
 namespace nrlab {
 
@@ -28,5 +29,28 @@ class DiffuseBxdf {
  private:
   Rgb m_r;
 };
+
+// Inline: the most common BxDF, evaluated and sampled at nearly every bounce.
+inline Rgb DiffuseBxdf::eval(const Vec3f& wo, const Vec3f& wi, TransportMode) const {
+  return same_hemisphere(wo, wi) ? m_r * kInvPi : Rgb(0.f);
+}
+
+inline float DiffuseBxdf::pdf(const Vec3f& wo, const Vec3f& wi, TransportMode) const {
+  return same_hemisphere(wo, wi) ? std::abs(wi.z) * kInvPi : 0.f;
+}
+
+inline std::optional<BsdfSample> DiffuseBxdf::sample(const Vec3f& wo, float, const Vec2f& u,
+                                                     TransportMode) const {
+  if (wo.z == 0 || flags() == kBxdfNone) return std::nullopt;
+  Vec3f wi = square_to_cosine_hemisphere(u);
+  if (wo.z < 0) wi.z = -wi.z;
+  // The disk's rim lifts to z = 0, a direction with no density and no contribution.
+  if (wi.z == 0) return std::nullopt;
+  return BsdfSample{m_r * kInvPi, wi, std::abs(wi.z) * kInvPi, kBxdfReflection | kBxdfDiffuse, 1.f};
+}
+
+inline uint32_t DiffuseBxdf::flags() const {
+  return max_component(m_r) > 0 ? kBxdfReflection | kBxdfDiffuse : kBxdfNone;
+}
 
 }  // namespace nrlab

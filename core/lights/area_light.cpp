@@ -19,20 +19,43 @@ constexpr int kPowerGrid = 4;
 /// 0 would make light sampling biased); small, so dark triangles of an atlas get few samples.
 constexpr float kTexturePowerFloor = 1.f / 64.f;
 
-/// Unit direction and distance from `from` to `to`, in double precision so that tiny and huge
-/// separations neither underflow to a zero-length vector nor overflow to infinity; nullopt when
-/// the points coincide.
-std::optional<std::pair<Vec3f, double>> direction_to(const Vec3f& from, const Vec3f& to) {
+/// Unit direction from `from` to `to`, the distance and its square.
+struct DirectionTo {
+  Vec3f wi;
+  double dist = 0, dist2 = 0;     ///< only set by the double path (precise == true)
+  float dist_f = 0, dist2_f = 0;  ///< the float path's values
+  bool precise = false;           ///< computed in double precision
+};
+
+/// The direction and distance from `from` to `to`. In float where the squared distance is
+/// safely inside the normal float range (every shading point a sane scene produces: one square
+/// root and one division); otherwise in double precision, so that tiny and huge separations
+/// neither underflow to a zero-length vector nor overflow to infinity. nullopt when the points
+/// coincide.
+std::optional<DirectionTo> direction_to(const Vec3f& from, const Vec3f& to) {
+  const Vec3f df = to - from;
+  const float len2 = dot(df, df);
+  if (len2 > 1e-30f && len2 < 1e30f) {
+    const float len = std::sqrt(len2);
+    return DirectionTo{df * (1.f / len), 0, 0, len, len2, false};
+  }
   const Vec3d d = Vec3d(to) - Vec3d(from);
   const double dist = length(d);
   if (!(dist > 0) || !std::isfinite(dist)) return std::nullopt;
-  return std::make_pair(Vec3f(d / dist), dist);
+  return DirectionTo{Vec3f(d / dist), dist, dist * dist, 0, 0, true};
+}
+
+/// The distance of `dir` as a float.
+float distance_of(const DirectionTo& dir) {
+  return dir.precise ? static_cast<float>(dir.dist) : dir.dist_f;
 }
 
 /// d^2 / (|cos| A) as a float, or 0 where it is not a usable density (cos = 0, overflow).
-float solid_angle_pdf(double dist, float abs_cos, float area) {
-  const double pdf = dist * dist / (static_cast<double>(abs_cos) * area);
-  const auto pdf_f = static_cast<float>(pdf);
+/// Float arithmetic unless d^2 came from the double path (large or tiny).
+float solid_angle_pdf(const DirectionTo& dir, float abs_cos, float area) {
+  const float pdf_f = !dir.precise
+                          ? dir.dist2_f / (abs_cos * area)
+                          : static_cast<float>(dir.dist2 / (static_cast<double>(abs_cos) * area));
   return std::isfinite(pdf_f) && pdf_f > 0 ? pdf_f : 0.f;
 }
 
@@ -141,12 +164,12 @@ std::optional<LightLiSample> AreaLight::sample_li(const LightSampleContext& ctx,
   const Vec3f p = m_p[0] * b0 + m_p[1] * b1 + m_p[2] * b2;
 
   // Direction and distance; the emitting side; the density converted to solid angle.
-  auto dir = direction_to(ctx.p, p);
+  const auto dir = direction_to(ctx.p, p);
   if (!dir) return std::nullopt;
-  const auto& [wi, dist] = *dir;
+  const Vec3f wi = dir->wi;
   const float cos_light = -dot(m_n, wi);
   if (!m_emitter->double_sided && !(cos_light > 0)) return std::nullopt;
-  const float pdf = solid_angle_pdf(dist, std::abs(cos_light), m_area);
+  const float pdf = solid_angle_pdf(*dir, std::abs(cos_light), m_area);
   if (pdf == 0) return std::nullopt;
 
   // The emitted radiance at the point's texture coordinates.
@@ -158,18 +181,18 @@ std::optional<LightLiSample> AreaLight::sample_li(const LightSampleContext& ctx,
   s.wi = wi;
   s.pdf = pdf;
   s.p_light = p;
-  s.distance = static_cast<float>(dist);
+  s.distance = distance_of(*dir);
   s.n_light = m_n;
   s.p_light_error = (abs(m_p[0] * b0) + abs(m_p[1] * b1) + abs(m_p[2] * b2)) * gamma(6);
   return s;
 }
 
 float AreaLight::pdf_li(const LightSampleContext& ctx, const Vec3f& p_light) const {
-  auto dir = direction_to(ctx.p, p_light);
+  const auto dir = direction_to(ctx.p, p_light);
   if (!dir) return 0.f;
-  const float cos_light = -dot(m_n, dir->first);
+  const float cos_light = -dot(m_n, dir->wi);
   if (!m_emitter->double_sided && !(cos_light > 0)) return 0.f;
-  return solid_angle_pdf(dir->second, std::abs(cos_light), m_area);
+  return solid_angle_pdf(*dir, std::abs(cos_light), m_area);
 }
 
 std::string AreaLight::to_string() const {

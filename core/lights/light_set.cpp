@@ -365,10 +365,10 @@ Rgb LightSet::power(size_t light) const {
 
 std::optional<std::pair<size_t, float>> LightSet::choose(float u) const {
   if (empty()) return std::nullopt;
-  const Distribution1D::DiscreteSample s = m_impl->choice.sample_discrete(u);
+  const auto [index, pmf] = m_impl->choice.sample_index(u);
   // A light whose share of the power underflows a float (a ratio below 1e-38) is never chosen.
-  if (!(s.pmf > 0)) return std::nullopt;
-  return std::make_pair(static_cast<size_t>(s.index), s.pmf);
+  if (!(pmf > 0)) return std::nullopt;
+  return std::make_pair(static_cast<size_t>(index), pmf);
 }
 
 float LightSet::choice_pmf(size_t light) const {

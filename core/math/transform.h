@@ -47,4 +47,28 @@ class Transform {
   Matrix4 m_m, m_inv;
 };
 
+// Inline: ray generation, instancing and shading transform points and vectors in hot loops.
+inline Vec3f Transform::point(const Vec3f& p) const {
+  const auto& m = m_m.m;
+  Vec3f r{m[0][0] * p.x + m[0][1] * p.y + m[0][2] * p.z + m[0][3],
+          m[1][0] * p.x + m[1][1] * p.y + m[1][2] * p.z + m[1][3],
+          m[2][0] * p.x + m[2][1] * p.y + m[2][2] * p.z + m[2][3]};
+  float w = m[3][0] * p.x + m[3][1] * p.y + m[3][2] * p.z + m[3][3];
+  return w == 1.f ? r : r / w;
+}
+
+inline Vec3f Transform::vector(const Vec3f& v) const {
+  const auto& m = m_m.m;
+  return {m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z,
+          m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
+          m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z};
+}
+
+inline Vec3f Transform::normal(const Vec3f& n) const {
+  const auto& mi = m_inv.m;
+  return {mi[0][0] * n.x + mi[1][0] * n.y + mi[2][0] * n.z,
+          mi[0][1] * n.x + mi[1][1] * n.y + mi[2][1] * n.z,
+          mi[0][2] * n.x + mi[1][2] * n.y + mi[2][2] * n.z};
+}
+
 }  // namespace nrlab

@@ -202,6 +202,18 @@ template <class T>
 inline bool is_finite(const Vector2<T>& v) {
   return std::isfinite(v.x) && std::isfinite(v.y);
 }
+/// v / |v| with one square root and one division where v's squared length is safely inside
+/// the normal float range (any direction or normal of a sane scene); otherwise v is first
+/// scaled by its largest component so that tiny and huge vectors keep their direction.
+/// `fallback` for a zero or non-finite v.
+inline Vector3<float> unit_vector(const Vector3<float>& v, const Vector3<float>& fallback) {
+  const float len2 = dot(v, v);
+  if (len2 > 1e-30f && len2 < 1e30f) return v * (1.f / std::sqrt(len2));
+  const float m = max_component(abs(v));
+  if (!(m > 0) || !std::isfinite(m) || !is_finite(v)) return fallback;
+  const Vector3<float> s = v / m;
+  return s * (1.f / std::sqrt(dot(s, s)));
+}
 /// `v` flipped to lie in the hemisphere of `ref`.
 template <class T>
 constexpr Vector3<T> face_forward(const Vector3<T>& v, const Vector3<T>& ref) {

@@ -75,6 +75,12 @@ Distribution1D::DiscreteSample Distribution1D::sample_discrete(float u) const {
   return {o, static_cast<float>(width), clamp(static_cast<float>(du), 0.f, kOneMinusEpsilon)};
 }
 
+std::pair<int, float> Distribution1D::sample_index(float u) const {
+  const int o = find_offset(u);
+  const auto so = static_cast<size_t>(o);
+  return {o, static_cast<float>(m_cdf[so + 1] - m_cdf[so])};
+}
+
 float Distribution1D::pmf(int index) const {
   NR_DCHECK(index, >=, 0);
   NR_DCHECK(index, <, size());

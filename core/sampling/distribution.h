@@ -7,6 +7,7 @@
 
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/math/vector.h"
@@ -50,6 +51,8 @@ class Distribution1D {
   ContinuousSample sample_continuous(float u) const;
   /// Chooses a piece with probability proportional to its value.
   DiscreteSample sample_discrete(float u) const;
+  /// sample_discrete(u)'s index and pmf, without the remapped sample (two divisions fewer).
+  std::pair<int, float> sample_index(float u) const;
   /// The density at x with respect to x (0 outside [min, max]).
   float pdf(float x) const;
   /// The piece containing x (clamped to [0, n)); sample_continuous() returns x with

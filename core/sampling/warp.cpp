@@ -46,23 +46,6 @@ float one_minus_z(const Vec3f& w) {
 
 // --- Disk ------------------------------------------------------------------------------------
 
-Vec2f square_to_uniform_disk_concentric(Vec2f u) {
-  // Map to [-1, 1)^2 (exact in float) and handle the centre, where the angle is undefined.
-  float ox = 2 * u.x - 1, oy = 2 * u.y - 1;
-  if (ox == 0 && oy == 0) return {0, 0};
-  // The square's concentric rings become circles: the larger coordinate is the radius, the
-  // ratio of the two the angle within a 90-degree wedge.
-  float r, theta;
-  if (std::abs(ox) > std::abs(oy)) {
-    r = ox;
-    theta = kPiOver4 * (oy / ox);
-  } else {
-    r = oy;
-    theta = kPiOver2 - kPiOver4 * (ox / oy);
-  }
-  return {r * std::cos(theta), r * std::sin(theta)};
-}
-
 Vec2f uniform_disk_to_square_concentric(Vec2f p) {
   float r = std::sqrt(p.x * p.x + p.y * p.y);
   if (r == 0) return {0.5f, 0.5f};
@@ -103,13 +86,6 @@ Vec2f uniform_hemisphere_to_square(const Vec3f& w) {
 
 float square_to_uniform_hemisphere_pdf(const Vec3f& w) {
   return w.z >= 0 ? kInv2Pi : 0.f;
-}
-
-Vec3f square_to_cosine_hemisphere(Vec2f u) {
-  // Malley: a uniform disk point projected up onto the hemisphere has density cos / pi.
-  Vec2f d = square_to_uniform_disk_concentric(u);
-  float z = safe_sqrt(1 - d.x * d.x - d.y * d.y);
-  return {d.x, d.y, z};
 }
 
 Vec2f cosine_hemisphere_to_square(const Vec3f& w) {

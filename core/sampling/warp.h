@@ -23,9 +23,36 @@ namespace nrlab {
 
 // --- Disk ------------------------------------------------------------------------------------
 
+/// (sin a, cos a) for |a| <= pi/4 by the minimax polynomials of Cephes' sinf/cosf (within 1
+/// or 2 ulps there), for samplers that need both at a few nanoseconds rather than libm's calls.
+inline Vec2f sin_cos_quarter_pi(float a) {
+  const float a2 = a * a;
+  const float s =
+      a + a * a2 * (-1.6666654611e-1f + a2 * (8.3321608736e-3f + a2 * -1.9515295891e-4f));
+  const float c =
+      1.f - 0.5f * a2 +
+      a2 * a2 *
+          (4.166664568298827e-2f + a2 * (-1.388731625493765e-3f + a2 * 2.443315711809948e-5f));
+  return {s, c};
+}
+
 /// Shirley and Chiu 1997's concentric map: squares around the centre to circles, so nearby
 /// u stay nearby (strata stay compact) and the map is one-to-one up to the boundary.
-Vec2f square_to_uniform_disk_concentric(Vec2f u);
+/// Inline and branch-free (the wedge test is a coin toss a branch would mispredict).
+inline Vec2f square_to_uniform_disk_concentric(Vec2f u) {
+  // Map to [-1, 1)^2 (exact in float) and handle the centre, where the angle is undefined.
+  const float ox = 2 * u.x - 1, oy = 2 * u.y - 1;
+  if (ox == 0 && oy == 0) return {0, 0};
+  // The square's concentric rings become circles: the larger coordinate is the radius r, the
+  // ratio of the two the angle a within a 90-degree wedge. In the wedge around the x axis
+  // the point is r (cos a, sin a); around the y axis the angle is pi/2 - a, i.e.
+  // r (sin a, cos a).
+  const bool x_wedge = std::abs(ox) > std::abs(oy);
+  const float r = x_wedge ? ox : oy;
+  const float a = kPiOver4 * ((x_wedge ? oy : ox) / r);
+  const Vec2f sc = sin_cos_quarter_pi(a);
+  return x_wedge ? Vec2f(r * sc.y, r * sc.x) : Vec2f(r * sc.x, r * sc.y);
+}
 /// The inverse of square_to_uniform_disk_concentric for a point of the unit disk.
 Vec2f uniform_disk_to_square_concentric(Vec2f p);
 /// 1/pi inside the unit disk, 0 outside.
@@ -40,7 +67,12 @@ Vec2f uniform_hemisphere_to_square(const Vec3f& w);
 float square_to_uniform_hemisphere_pdf(const Vec3f& w);
 
 /// Cosine-weighted (Malley's method): the concentric disk point lifted to the hemisphere.
-Vec3f square_to_cosine_hemisphere(Vec2f u);
+inline Vec3f square_to_cosine_hemisphere(Vec2f u) {
+  // Malley: a uniform disk point projected up onto the hemisphere has density cos / pi.
+  const Vec2f d = square_to_uniform_disk_concentric(u);
+  const float z = safe_sqrt(1 - d.x * d.x - d.y * d.y);
+  return {d.x, d.y, z};
+}
 Vec2f cosine_hemisphere_to_square(const Vec3f& w);
 /// cos(theta) / pi for z >= 0, else 0.
 float square_to_cosine_hemisphere_pdf(const Vec3f& w);

@@ -36,8 +36,17 @@ Distribution1D::Distribution1D(std::span<const float> f, float min, float max)
 
 int Distribution1D::find_offset(double u) const {
   // The last boundary at or below u; zero-width pieces before it are skipped automatically.
-  auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), u);
-  auto o = static_cast<int>(it - m_cdf.begin()) - 1;
+  // A few pieces (light selection in small scenes) are counted without branches: the number
+  // of boundaries <= u is upper_bound's position, as the cdf is sorted.
+  const size_t n = m_cdf.size();
+  int o;
+  if (n <= kLinearSearchMax) {
+    o = -1;
+    for (size_t i = 0; i < n; ++i) o += m_cdf[i] <= u ? 1 : 0;
+  } else {
+    auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), u);
+    o = static_cast<int>(it - m_cdf.begin()) - 1;
+  }
   return clamp(o, 0, size() - 1);
 }
 
@@ -64,6 +73,12 @@ Distribution1D::DiscreteSample Distribution1D::sample_discrete(float u) const {
   double du = width > 0 ? (u - m_cdf[so]) / width : 0;
   // The remapped sample is a quotient of nearby values; keep it inside [0, 1).
   return {o, static_cast<float>(width), clamp(static_cast<float>(du), 0.f, kOneMinusEpsilon)};
+}
+
+std::pair<int, float> Distribution1D::sample_index(float u) const {
+  const int o = find_offset(u);
+  const auto so = static_cast<size_t>(o);
+  return {o, static_cast<float>(m_cdf[so + 1] - m_cdf[so])};
 }
 
 float Distribution1D::pmf(int index) const {

@@ -58,7 +58,8 @@ Rgb detail_pixel(double u, double v, int width) {
     const double x = (u - 0.75) * 2, y = (v - 0.25) * 2;  // [-0.5, 0.5]
     const double r2 = x * x + y * y;
     const double w = 0.5 * width;  // quadrant width in pixels
-    const auto g = static_cast<float>(0.5 + 0.5 * std::cos(kTau * r2 * w));
+    // Beyond r = 0.5 the frequency would pass Nyquist and the pattern would alias: flat there.
+    const auto g = r2 > 0.25 ? 0.5f : static_cast<float>(0.5 + 0.5 * std::cos(kTau * r2 * w));
     return {g, 0.8f * g + 0.1f, 1.f - g};
   }
   if (u < 0.5 && v >= 0.5) {  // Siemens star with 64 spokes over a soft colour gradient
@@ -96,8 +97,8 @@ Image make_test_pattern(const std::string& name, int width, int height) {
       if (name == "detail") {
         c = detail_pixel(u, v, width);
       } else if (name == "zoneplate") {
-        const double cx = u - 0.5, cy = v - 0.5;
-        const auto g = static_cast<float>(0.5 + 0.5 * std::cos(kTau * (cx * cx + cy * cy) * width));
+        const double cx = u - 0.5, cy = v - 0.5, r2 = cx * cx + cy * cy;
+        const auto g = r2 > 0.25 ? 0.5f : static_cast<float>(0.5 + 0.5 * std::cos(kTau * r2 * width));
         c = Rgb{g, g, g};
       } else {
         const bool odd = (static_cast<int>(u * 8) + static_cast<int>(v * 8)) % 2 == 1;

@@ -12,7 +12,8 @@ namespace nrlab {
 /// Names of the built-in patterns:
 ///  - "detail": a colour fractal (12 octaves of value noise), a zone plate, a Siemens star and
 ///    one-pixel grid lines in four quadrants: fine detail up to the pixel frequency.
-///  - "zoneplate": cos(pi r^2 / w): every spatial frequency up to Nyquist at the border.
+///  - "zoneplate": 0.5 + 0.5 cos(2 pi w r^2) (r in image widths): every spatial frequency up
+///    to Nyquist at r = 1/2, flat grey beyond (where it would alias).
 ///  - "checker": an 8x8 colour checkerboard (sharp edges, flat regions).
 const std::vector<std::string>& test_pattern_names();
 

@@ -1,6 +1,7 @@
 // image_fit: fit an image with a 2D encoding (a hash grid) and an MLP, instant-ngp's gigapixel
-// task at small scale. Training samples random continuous positions in [0, 1]^2 with bilinearly
-// interpolated targets; evaluation predicts every pixel centre and compares with the image.
+// task at small scale. Training samples random pixel centres with their values (or, with
+// data.sampling=bilinear, continuous positions with interpolated targets, which blur detail at
+// the pixel frequency); evaluation predicts every pixel centre and compares with the image.
 //
 // Colour space: with fit_space `display` (the default) the network fits the values an image
 // viewer shows (PNG/JPEG as stored, HDR/EXR as clamped sRGB), so the loss is the evaluation
@@ -85,6 +86,7 @@ class ImageFit final : public Method {
       else if (!m_fit_linear && !ldr) v = linear_to_srgb(std::clamp(v, 0.f, 1.f));
     }
     m_target = std::move(img);
+    m_bilinear = data.get_choice("sampling", "pixels", {"pixels", "bilinear"}) == "bilinear";
 
     m_batch = cfg.child("train").get<int64_t>("batch_size", 1 << 16);
     if (m_batch < 1 || m_batch > (1 << 24))
@@ -125,8 +127,12 @@ class ImageFit final : public Method {
     torch::Tensor x = torch::empty({m_batch, 2}, torch::kFloat32);
     torch::Tensor y = torch::empty({m_batch, 3}, torch::kFloat32);
     float* xp = x.data_ptr<float>();
-    for (int64_t i = 0; i < 2 * m_batch; ++i) xp[i] = rng.next_float();
-    bilinear_targets(xp, y.data_ptr<float>(), m_batch);
+    if (m_bilinear) {
+      for (int64_t i = 0; i < 2 * m_batch; ++i) xp[i] = rng.next_float();
+      bilinear_targets(xp, y.data_ptr<float>(), m_batch);
+    } else {
+      pixel_targets(rng, xp, y.data_ptr<float>(), m_batch);
+    }
     return {m_loss->forward(m_model->forward(x), y), {}};
   }
 
@@ -182,6 +188,21 @@ class ImageFit final : public Method {
     return out;
   }
 
+  /// Random pixel centres and their exact values: the network learns what evaluation checks.
+  void pixel_targets(Pcg32& rng, float* x, float* y, int64_t n) const {
+    const auto w = static_cast<uint32_t>(m_target.width()), h = static_cast<uint32_t>(m_target.height());
+    const float* img = m_target.data();
+    for (int64_t i = 0; i < n; ++i) {
+      const uint32_t px = rng.next_u32() % w, py = rng.next_u32() % h;  // modulo bias < w / 2^32
+      x[2 * i] = (static_cast<float>(px) + 0.5f) / static_cast<float>(w);
+      x[2 * i + 1] = (static_cast<float>(py) + 0.5f) / static_cast<float>(h);
+      const float* p = img + (static_cast<size_t>(py) * w + px) * 3;
+      y[3 * i] = p[0];
+      y[3 * i + 1] = p[1];
+      y[3 * i + 2] = p[2];
+    }
+  }
+
   /// Targets at continuous positions: pixel centres at (i + 0.5) / width, clamped at borders.
   void bilinear_targets(const float* x, float* y, int64_t n) const {
     const int w = m_target.width(), h = m_target.height();
@@ -210,6 +231,7 @@ class ImageFit final : public Method {
 
   Image m_target;
   bool m_fit_linear = false;
+  bool m_bilinear = false;  ///< sample continuous positions with interpolated targets
   std::string m_description;
   int64_t m_batch = 1 << 16;
   int64_t m_eval_chunk = 1 << 16;

@@ -153,14 +153,16 @@ EvalOutput Trainer::train(const fs::path& run_dir) {
     }
     const bool eval_by_steps = o.eval_every_steps > 0 && s % o.eval_every_steps == 0;
     const bool eval_by_time = o.eval_every_seconds > 0 && m_state.seconds >= next_eval_seconds;
-    if ((eval_by_steps || eval_by_time) && s < o.max_steps) {
+    // The final evaluation follows the loop; do not evaluate the last step twice.
+    const bool last = s >= o.max_steps || (o.max_seconds > 0 && m_state.seconds >= o.max_seconds);
+    if ((eval_by_steps || eval_by_time) && !last) {
       EvalOutput e = evaluate({});
       write_metrics_line(eval_line(e, m_state, wall.seconds()));
       last_metric = metric_text(e, m_method->primary_metric());
       while (o.eval_every_seconds > 0 && next_eval_seconds <= m_state.seconds)
         next_eval_seconds += o.eval_every_seconds;
     }
-    if (o.checkpoint_every_steps > 0 && s % o.checkpoint_every_steps == 0 && s < o.max_steps) {
+    if (o.checkpoint_every_steps > 0 && s % o.checkpoint_every_steps == 0 && !last) {
       save_checkpoint(ckpt_dir / format("step_{:09d}.pt", s));
       prune_checkpoints(ckpt_dir);
     }

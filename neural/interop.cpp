@@ -1,5 +1,7 @@
 #include "neural/interop.h"
 
+#include <malloc.h>
+
 #include <mutex>
 
 #include "core/base/check.h"
@@ -55,6 +57,13 @@ void check_shape(const torch::Tensor& t, const std::vector<int64_t>& expected, c
 void init_runtime() {
   static std::once_flag once;
   std::call_once(once, [] {
+    // LibTorch allocates and frees activation and gradient buffers of many MiB every training
+    // step. glibc serves blocks above its mmap threshold with fresh mmap()s and returns them
+    // on free, so every step pays first-touch page faults again (about 17 us per 4 KiB page on
+    // the development VMs: 70 ms for one 16 MiB activation). Serving them from the heap and
+    // keeping freed memory there lets the next step reuse pages that are already mapped.
+    mallopt(M_MMAP_THRESHOLD, 1 << 30);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
     register_component_version("libtorch", TORCH_VERSION);
     add_thread_count_hook("libtorch", [](int n) {
       at::set_num_threads(n);

@@ -7,8 +7,7 @@ method: image_fit
 threads: 0
 seed: 0
 data:
-  image: builtin:detail
-  resolution: [1024, 1024]
+  image: builtin:detail      # generated at data.resolution, default [1024, 1024]
   fit_space: display
 model:
   encoding:

@@ -30,8 +30,11 @@ optimizer:
   betas: [0.9, 0.99]
   epsilon: 1.0e-15
   weight_decay: 1.0e-6
-schedule:
-  type: constant
+schedule:                    # halve the learning rate every 300 steps after step 400: with a
+  type: exponential          # constant 1e-2 the PSNR oscillates by several dB late in training
+  decay_start: 400
+  decay_interval: 300
+  gamma: 0.5
 train:
   batch_size: 65536
   max_steps: 5000

@@ -329,7 +329,14 @@ fs::path Config::require_path(std::string_view key) const {
   // working directory.
   const std::string& file = e->value->where.file;
   bool from_file = !file.empty() && file.rfind("command-line", 0) != 0 && file[0] != '<';
-  return from_file ? resolve_relative(s, file) : fs::path(s);
+  fs::path resolved = from_file ? resolve_relative(s, file) : fs::path(s);
+  // The resolved config (to_yaml) is written into run folders and read back from there (a
+  // resumed or re-evaluated run): record the path as absolute so it still names the same file.
+  if (!resolved.empty() && file.rfind("<", 0) != 0) {
+    e->value->scalar = fs::absolute(resolved).lexically_normal().string();
+    e->value->quoted = true;
+  }
+  return resolved;
 }
 
 // --- Strictness ---------------------------------------------------------------------------------

@@ -110,6 +110,14 @@ void truncate_metrics(const fs::path& file, int64_t step) {
   write_file_atomic(file, kept);
 }
 
+/// The resolved config.yaml of a training run folder.
+Config load_run_config(const fs::path& run_dir) {
+  const fs::path config_file = run_dir / "config.yaml";
+  if (!fs::exists(config_file))
+    throw InputError(run_dir.string(), "not a training run folder (no config.yaml)");
+  return Config::load(config_file, "train");
+}
+
 }  // namespace
 
 TrainJobResult run_train_job(const Config& cfg, const fs::path& out, const std::string& name) {
@@ -127,10 +135,7 @@ TrainJobResult run_train_job(const Config& cfg, const fs::path& out, const std::
 TrainJobResult resume_train_job(const fs::path& run_dir, const std::vector<std::string>& overrides) {
   Stopwatch wall;
   reset_stats();
-  const fs::path config_file = run_dir / "config.yaml";
-  if (!fs::exists(config_file))
-    throw InputError(run_dir.string(), "not a training run folder (no config.yaml)");
-  Config cfg = Config::load(config_file, "train");
+  Config cfg = load_run_config(run_dir);
   cfg.apply_overrides(overrides);
   Setup s = prepare(cfg, run_dir.filename().string());
   const fs::path ckpt = Trainer::latest_checkpoint(run_dir);
@@ -149,10 +154,7 @@ TrainJobResult run_eval_job(const fs::path& run_dir, const fs::path& checkpoint_
                             const fs::path& out_in) {
   Stopwatch wall;
   reset_stats();
-  const fs::path config_file = run_dir / "config.yaml";
-  if (!fs::exists(config_file))
-    throw InputError(run_dir.string(), "not a training run folder (no config.yaml)");
-  Config cfg = Config::load(config_file, "train");
+  Config cfg = load_run_config(run_dir);
   Setup s = prepare(cfg, "eval");
   const fs::path ckpt = checkpoint_in.empty() ? Trainer::latest_checkpoint(run_dir) : checkpoint_in;
   if (ckpt.empty()) throw InputError(run_dir.string(), "has no checkpoint (checkpoints/step_*.pt)");

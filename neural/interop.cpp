@@ -1,5 +1,6 @@
 #include "neural/interop.h"
 
+#include <dlfcn.h>
 #include <malloc.h>
 
 #include <mutex>
@@ -65,8 +66,22 @@ void init_runtime() {
     mallopt(M_MMAP_THRESHOLD, 1 << 30);
     mallopt(M_TRIM_THRESHOLD, 1 << 30);
     register_component_version("libtorch", TORCH_VERSION);
+    add_thread_count_hook("openblas", [](int n) {
+      // LibTorch's matrix products run in OpenBLAS, whose own pool would otherwise take every
+      // core whatever the thread setting says. Looked up at run time: the BLAS LibTorch loads
+      // may not be OpenBLAS.
+      using SetThreads = void (*)(int);
+      if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+        set(n);
+    });
     add_thread_count_hook("libtorch", [](int n) {
-      at::set_num_threads(n);
+      // LibTorch's own kernels get one thread, measured: its OpenMP workers spin after every
+      // op and fight OpenBLAS's pool and nrlab's for the cores. On 2 cores, MLP training
+      // (forward + backward + Adam, batch 65536) ran 0.67 M samples/s with LibTorch on 2
+      // threads and 0.99 M/s on 1; image_fit 0.58 against 0.80 M samples/s. The hot loops are
+      // nrlab's fused kernels (nrlab's pool, n threads) and matrix products (OpenBLAS, n).
+      (void)n;
+      at::set_num_threads(1);
       // The inter-op pool can only be sized before its first use; later calls throw.
       try {
         at::set_num_interop_threads(n);

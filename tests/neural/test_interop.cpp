@@ -1,3 +1,5 @@
+#include <dlfcn.h>
+
 #include "core/base/error.h"
 #include "core/base/parallel.h"
 #include "neural/interop.h"
@@ -22,12 +24,21 @@ TEST(Interop, ImageTensorRoundTrip) {
                       "tensor t has shape [3, 5, 3], expected [*, 4, 3]");
 }
 
-TEST(Interop, OneThreadSettingSizesLibTorch) {
+TEST(Interop, OneThreadSettingSizesOpenBlasAndKeepsLibTorchIntraOpAtOne) {
   neural::init_runtime();
+  using GetThreads = int (*)();
+  auto openblas_threads =
+      reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
   set_num_threads(2);
-  EXPECT_EQ(at::get_num_threads(), 2);
+  EXPECT_EQ(num_threads(), 2);
+  EXPECT_EQ(at::get_num_threads(), 1);  // by design: see init_runtime()
+  if (openblas_threads) {
+    EXPECT_EQ(openblas_threads(), 2);
+  }
   set_num_threads(1);
-  EXPECT_EQ(at::get_num_threads(), 1);
+  if (openblas_threads) {
+    EXPECT_EQ(openblas_threads(), 1);
+  }
   set_num_threads(0);
 }
 

@@ -154,8 +154,12 @@ int run_hashgrid_bench(const HashGridBenchOptions& o) {
         set_num_threads(threads);
         Row r{log2_t, threads, pass, {}, {}};
         r.fused = measure_pass(pass, fused, layout, o.batch, o.repetitions);
+        // The reference is plain LibTorch: give its intra-op pool the same threads (nrlab keeps
+        // it at one otherwise, see neural/interop.cpp), so the baseline is not handicapped.
+        at::set_num_threads(threads);
         r.reference =
             measure_pass(pass, reference, layout, o.reference_batch, o.reference_repetitions);
+        at::set_num_threads(1);
         std::printf("  %-9s %7d %10.3f %14.3f %14.4f %14.4f %15.1fx\n", pass_name(pass), threads,
                     r.fused.wall, r.fused.critical, r.reference.wall, r.reference.critical,
                     r.fused.wall / r.reference.wall);

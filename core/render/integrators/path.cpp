@@ -306,9 +306,11 @@ class PathIntegrator : public Integrator {
   std::string name() const override { return m_direct_only ? "direct" : "path"; }
   std::string to_string() const override {
     const char* strategies[] = {"mis", "light", "bsdf"};
-    return format("PathIntegrator(max_depth {}, rr_depth {}, strategy {}, effects: {})",
-                  m_options.max_depth, m_options.rr_depth,
-                  strategies[static_cast<int>(m_options.strategy)], m_effects.to_string());
+    // The effects are known once prepare() has analysed the scene.
+    const std::string effects = m_effects.to_string();
+    return format("PathIntegrator(max_depth {}, rr_depth {}, strategy {}{})", m_options.max_depth,
+                  m_options.rr_depth, strategies[static_cast<int>(m_options.strategy)],
+                  effects.empty() ? "" : ", effects: " + effects);
   }
 
  private:

@@ -20,6 +20,19 @@ torch::Tensor loss_of(const torch::Tensor& p, int step) {
   return ((p - target) * (p - target) * torch::arange(p.numel()).view(p.sizes()).add(1)).sum();
 }
 
+/// `steps` steps of our optimizer on `ours` and LibTorch's `ref` on `theirs`, same losses.
+void run_side_by_side(Optimizer& opt, const torch::Tensor& ours, torch::optim::Optimizer& ref,
+                      const torch::Tensor& theirs, int steps) {
+  for (int step = 0; step < steps; ++step) {
+    opt.zero_grad();
+    loss_of(ours, step).backward();
+    opt.step(1.0);
+    ref.zero_grad();
+    loss_of(theirs, step).backward();
+    ref.step();
+  }
+}
+
 TEST(Adam, MatchesLibTorchAdamWithL2) {
   torch::manual_seed(1);
   torch::Tensor ours = torch::randn({5, 3}).requires_grad_(true);
@@ -28,14 +41,7 @@ TEST(Adam, MatchesLibTorchAdamWithL2) {
       cfg("type: adam\nlr: 0.05\nbetas: [0.9, 0.99]\nepsilon: 1.0e-8\nweight_decay: 0.01\n"),
       {ParamGroup{"network", {ours}, false}});
   torch::optim::Adam ref({theirs}, torch::optim::AdamOptions(0.05).betas({0.9, 0.99}).eps(1e-8).weight_decay(0.01));
-  for (int step = 0; step < 25; ++step) {
-    opt->zero_grad();
-    loss_of(ours, step).backward();
-    opt->step(1.0);
-    ref.zero_grad();
-    loss_of(theirs, step).backward();
-    ref.step();
-  }
+  run_side_by_side(*opt, ours, ref, theirs, 25);
   EXPECT_TRUE(torch::allclose(ours, theirs, 1e-5, 1e-6)) << ours - theirs;
   EXPECT_EQ(opt->steps(), 25);
 }
@@ -47,14 +53,7 @@ TEST(Sgd, MatchesLibTorchSgdWithMomentum) {
   auto opt = create_optimizer(cfg("type: sgd\nlr: 0.01\nmomentum: 0.9\nweight_decay: 0.1\n"),
                               {ParamGroup{"network", {ours}, false}});
   torch::optim::SGD ref({theirs}, torch::optim::SGDOptions(0.01).momentum(0.9).weight_decay(0.1));
-  for (int step = 0; step < 10; ++step) {
-    opt->zero_grad();
-    loss_of(ours, step).backward();
-    opt->step(1.0);
-    ref.zero_grad();
-    loss_of(theirs, step).backward();
-    ref.step();
-  }
+  run_side_by_side(*opt, ours, ref, theirs, 10);
   EXPECT_TRUE(torch::allclose(ours, theirs, 1e-5, 1e-6));
 }
 

@@ -27,3 +27,6 @@ target_sources(nrlab_core PRIVATE ${NRLAB_GENERATED_DIR}/git_revision.cpp
 add_dependencies(nrlab_core nrlab_git_revision)
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/base/version.cpp PROPERTIES
   COMPILE_DEFINITIONS "NRLAB_VERSION=\"${PROJECT_VERSION}\";NRLAB_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\"")
+# The report finds scripts/report/figures.py in the source tree it was built from.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/experiment/report.cpp PROPERTIES
+  COMPILE_DEFINITIONS "NRLAB_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"")

@@ -2,7 +2,7 @@
 # Installs every Debian 12 package nrlab needs, skipping those already present.
 # Idempotent: runs `apt-get update` and `apt-get install` only when something is missing.
 # Usage: scripts/install-deps.sh [--with-optional]
-#   --with-optional  also installs tools used by optional checks (embree-tools, chromium, Slurm).
+#   --with-optional  also installs tools used by optional checks (embree-tools, Slurm).
 set -euo pipefail
 
 required=(
@@ -14,9 +14,9 @@ required=(
   libyaml-cpp-dev
   libopencv-dev colmap
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-numpy python3-matplotlib
+  python3 python3-numpy python3-matplotlib chromium
 )
-optional=(embree-tools chromium slurmctld slurmd slurm-client munge)
+optional=(embree-tools slurmctld slurmd slurm-client munge)
 
 packages=("${required[@]}")
 if [[ "${1:-}" == "--with-optional" ]]; then

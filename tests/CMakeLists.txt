@@ -55,3 +55,10 @@ foreach(src IN LISTS NRLAB_TEST_SOURCES)
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
     PROPERTIES LABELS "${labels}")
 endforeach()
+
+# The report's figure script checks itself: every figure kind, error bands, log axes, the Pareto
+# front against hand-computed fronts, and bad specs (exit code 2, nothing written). Debian's
+# interpreter has python3-matplotlib; another python3 earlier on PATH may not.
+add_test(NAME ReportFigures.SelfTest
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/report/figures.py --self-test)
+set_tests_properties(ReportFigures.SelfTest PROPERTIES LABELS unit)

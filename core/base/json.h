@@ -62,8 +62,10 @@ class Json {
   const Json* find(std::string_view key) const;
   /// Object member; InputError naming the key when absent.
   const Json& at(std::string_view key) const;
+  Json& at(std::string_view key) { return const_cast<Json&>(std::as_const(*this).at(key)); }
   /// Array element; InputError when out of range.
   const Json& at(size_t index) const;
+  Json& at(size_t index) { return const_cast<Json&>(std::as_const(*this).at(index)); }
   size_t size() const;
 
   /// Sets (or replaces) an object member; turns a null value into an object.

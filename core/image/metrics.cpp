@@ -267,7 +267,11 @@ ImageMetrics compute_metrics(const Image& test_linear, const Image& reference_li
   const Image test_display = protocol_display(test_linear);
   const Image reference_display = protocol_display(reference_linear);
   m.psnr_srgb = psnr(test_display, reference_display, 1.0);
-  m.ssim_srgb = ssim(test_display, reference_display);
+  // SSIM needs at least one full window; tiny images (thumbnails, tests) report NaN for it.
+  const int window = SsimOptions{}.window;
+  m.ssim_srgb = test_linear.width() >= window && test_linear.height() >= window
+                    ? ssim(test_display, reference_display)
+                    : std::numeric_limits<double>::quiet_NaN();
   return m;
 }
 

@@ -89,7 +89,7 @@ struct ImageMetrics {
   double relmse = 0.0;  ///< on the values as passed, with relmse_eps
   double relmse_eps = kRelMseEpsilon;
   double psnr_srgb = 0.0;  ///< protocol PSNR, dB (clamped sRGB)
-  double ssim_srgb = 0.0;  ///< protocol SSIM (clamped sRGB)
+  double ssim_srgb = 0.0;  ///< protocol SSIM (clamped sRGB); NaN below 11x11 pixels
 
   /// One line, e.g. "PSNR(sRGB) 31.20 dB, SSIM(sRGB) 0.9412, MSE 1.2e-03, relMSE(eps=0.01) ...".
   std::string to_string() const;

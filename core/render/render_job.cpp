@@ -11,6 +11,7 @@
 #include "core/camera/camera.h"
 #include "core/camera/filter.h"
 #include "core/image/image_io.h"
+#include "core/image/metrics.h"
 #include "core/image/tonemap.h"
 #include "core/lights/light.h"
 #include "core/render/effects.h"
@@ -63,9 +64,12 @@ double estimated_rmse(const Film& film) {
 
 }  // namespace
 
-RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std::string& name_in) {
+namespace {
+
+RenderJobResult render_job(const Config& cfg, const fs::path& out, const std::string& name_in,
+                           bool check_only) {
   Stopwatch wall;
-  reset_stats();
+  if (!check_only) reset_stats();
 
   // --- Read and validate the whole config before any heavy work -------------------------------
   if (!cfg.has("scene"))
@@ -94,6 +98,11 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
   bool png_alpha = out_cfg.get<bool>("png_alpha", false);
   ToneMapOptions tone_map = ToneMapOptions::from_config(out_cfg);
 
+  // An optional reference image: the run reports its error against it (RMSE, relMSE, PSNR).
+  Config metrics_cfg = cfg.child("metrics");
+  const fs::path reference_path =
+      metrics_cfg.has("reference") ? metrics_cfg.require_path("reference") : fs::path();
+
   std::optional<CameraDesc> camera_override;
   if (cfg.has("camera")) camera_override = parse_camera(cfg.child("camera"));
   std::string camera_name = cfg.get<std::string>("camera_name", "");
@@ -119,6 +128,20 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
     cfg.fail("camera", "the scene defines no camera; add a `camera:` section to the render config");
   }
   Camera camera(cam_desc, resolution);
+  if (check_only) return {};
+
+  Image reference;
+  if (!reference_path.empty()) {
+    reference = read_image(reference_path);
+    if (reference.width() != resolution.x || reference.height() != resolution.y)
+      throw InputError(reference_path.string(),
+                       format("the reference image is {}x{} but the film is {}x{} "
+                              "(metrics.reference must be a render of the same view and size)",
+                              reference.width(), reference.height(), resolution.x, resolution.y));
+    if (!reference.all_finite())
+      throw InputError(reference_path.string(), "the reference image holds NaN or Inf values");
+    reference = reference.with_channels(3);
+  }
 
   // --- Acceleration structure ------------------------------------------------------------------
   std::unique_ptr<EmbreeScene> accel;
@@ -208,6 +231,15 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
                  rmse > 0 ? std::ceil(result.spp_done * (rmse / target) * (rmse / target)) : 0.0);
     r.set("spp_for_rmse", needed);
     if (const Effects* effects = integrator->effects()) r.set("effects", effects->to_json());
+    if (!reference.empty()) {
+      // The error of this render against the reference (linear radiance; PSNR/SSIM of the
+      // clamped sRGB images), under the same "metrics" key as a training run's.
+      ImageMetrics m = compute_metrics(result.film.mean().with_channels(3), reference);
+      Json metrics = m.to_json();
+      metrics.set("reference", fs::absolute(reference_path).lexically_normal().string());
+      summary.set("metrics", metrics);
+      log_info("against the reference: {}", m.to_string());
+    }
     if (lights) r.set("lights", lights->to_string());
     summary.set("render", r);
     write_summary(run, summary);
@@ -220,6 +252,16 @@ RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std
     write_summary(run, failed);
     throw;
   }
+}
+
+}  // namespace
+
+RenderJobResult run_render_job(const Config& cfg, const fs::path& out, const std::string& name) {
+  return render_job(cfg, out, name, false);
+}
+
+void check_render_config(const Config& cfg) {
+  render_job(cfg, {}, "", true);
 }
 
 }  // namespace nrlab

@@ -24,4 +24,9 @@ struct RenderJobResult {
 RenderJobResult run_render_job(const Config& config, const std::filesystem::path& out,
                                const std::string& name);
 
+/// Reads and validates a render config as run_render_job() does (unknown keys, values, the
+/// scene, the camera) without rendering or writing anything; `metrics.reference` need not exist
+/// yet (a sweep's reference is rendered later). Throws ConfigError / InputError.
+void check_render_config(const Config& config);
+
 }  // namespace nrlab

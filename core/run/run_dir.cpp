@@ -3,6 +3,7 @@
 #include <chrono>
 #include <ctime>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "core/base/format.h"
@@ -23,6 +24,7 @@ std::string timestamp() {
   std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", &tm);
   return buf;
 }
+}  // namespace
 
 std::string iso_time() {
   std::time_t t = std::time(nullptr);
@@ -32,7 +34,6 @@ std::string iso_time() {
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buf;
 }
-}  // namespace
 
 RunDir RunDir::create(const std::string& command, const std::string& name, const fs::path& out) {
   RunDir run;
@@ -86,6 +87,10 @@ Json make_summary(const std::string& command, const std::string& status, double 
   s.set("finished_at", iso_time());
   s.set("wall_seconds", wall_seconds);
   s.set("threads", num_threads());
+  // Peak resident memory of this process so far (Linux reports ru_maxrss in KiB).
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) == 0)
+    s.set("peak_rss_bytes", static_cast<int64_t>(usage.ru_maxrss) * 1024);
   Json phases = Json::object();
   for (const auto& [name, seconds] : timer_seconds())
     if (seconds > 0) phases.set(name, seconds);

@@ -42,6 +42,9 @@ Json make_summary(const std::string& command, const std::string& status, double 
 /// Adds the run's outputs to `summary` and writes it as summary.json atomically.
 void write_summary(const RunDir& run, Json& summary);
 
+/// The current UTC time as "2026-12-13T17:51:49Z".
+std::string iso_time();
+
 /// Provenance alone (also printed by `nrlab --version`).
 Json provenance();
 

@@ -63,6 +63,15 @@ Json summary_for(Trainer& t, const EvalOutput& e, double wall, const std::string
   s.set("skipped_steps", t.state().skipped_steps);
   s.set("final_loss", t.state().last_loss);
   s.set("batch_size", t.method().batch_size());
+  // The model's size: trainable values and their bytes (what a sweep plots memory against).
+  int64_t values = 0, bytes = 0;
+  for (const ParamGroup& g : t.method().parameter_groups())
+    for (const torch::Tensor& p : g.params) {
+      values += p.numel();
+      bytes += p.numel() * static_cast<int64_t>(p.element_size());
+    }
+  s.set("parameters", values);
+  s.set("parameter_bytes", bytes);
   s.set("metrics", scalars_json(e.metrics));
   return s;
 }
@@ -130,6 +139,10 @@ TrainJobResult run_train_job(const Config& cfg, const fs::path& out, const std::
   fs::remove_all(run / "checkpoints");
   run.write_config(cfg);
   return train_into(run, s, wall);
+}
+
+void check_train_config(const Config& cfg) {
+  prepare(cfg, "check");
 }
 
 TrainJobResult resume_train_job(const fs::path& run_dir, const std::vector<std::string>& overrides) {

@@ -21,6 +21,10 @@ struct TrainJobResult {
 TrainJobResult run_train_job(const Config& cfg, const std::filesystem::path& out,
                              const std::string& name);
 
+/// Reads and validates a train config as run_train_job() does (unknown keys, values, the data,
+/// the model) without training or writing anything. Throws ConfigError / InputError.
+void check_train_config(const Config& cfg);
+
 /// Continues the run in `run_dir` from its newest checkpoint, with its config.yaml plus
 /// `overrides` (e.g. train.max_steps=2000). metrics.jsonl keeps the lines up to the checkpoint.
 TrainJobResult resume_train_job(const std::filesystem::path& run_dir,

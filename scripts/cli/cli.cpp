@@ -33,6 +33,20 @@ void Args::check_options_used() const {
                         format("unknown option '--{}'{}", n, did_you_mean(n, m_used)));
 }
 
+namespace {
+
+/// "a.b.c=value" is an override; a path that contains '=' (a sweep's run folder
+/// "runs/003_spp=16") is not: keys have no '/', and an existing file or folder is a path.
+bool is_override(const std::string& s) {
+  const size_t eq = s.find('=');
+  if (eq == std::string::npos || eq == 0 || s[0] == '-') return false;
+  if (s.substr(0, eq).find('/') != std::string::npos) return false;
+  std::error_code ec;
+  return !std::filesystem::exists(s, ec);
+}
+
+}  // namespace
+
 Args parse_args(const std::vector<std::string>& argv,
                 const std::vector<std::string>& value_options) {
   Args a;
@@ -76,7 +90,7 @@ Args parse_args(const std::vector<std::string>& argv,
       } else {
         a.options.emplace_back(name, value);
       }
-    } else if (s.find('=') != std::string::npos && s.find('=') > 0 && s[0] != '-') {
+    } else if (is_override(s)) {
       a.overrides.push_back(s);
     } else {
       a.positionals.push_back(s);
@@ -97,6 +111,7 @@ const CommandRegistry& commands() {
     register_info_command(r);
     register_bench_command(r);
     register_train_command(r);
+    register_sweep_command(r);
     return r;
   }();
   return registry;

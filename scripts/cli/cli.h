@@ -63,5 +63,6 @@ void register_render_command(CommandRegistry& r);
 void register_info_command(CommandRegistry& r);
 void register_bench_command(CommandRegistry& r);
 void register_train_command(CommandRegistry& r);
+void register_sweep_command(CommandRegistry& r);  // sweep and report
 
 }  // namespace nrlab::cli

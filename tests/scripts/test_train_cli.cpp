@@ -9,6 +9,7 @@
 #include "core/image/image_io.h"
 #include "core/image/test_pattern.h"
 #include "scripts/cli/cli.h"
+#include "tests/scripts/cli_test_util.h"
 #include "tests/testing/testing.h"
 
 namespace nrlab {
@@ -16,21 +17,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliResult {
-  int code;
-  std::string out, err;
-};
+using testing::CliResult;
 
 CliResult run(std::vector<std::string> args) {
-  args.push_back("--log-level");
-  args.push_back("warn");
-  ::testing::internal::CaptureStdout();
-  ::testing::internal::CaptureStderr();
-  int code = cli::run_main(args);
-  CliResult r{code, ::testing::internal::GetCapturedStdout(),
-              ::testing::internal::GetCapturedStderr()};
-  set_log_level(LogLevel::Info);
-  return r;
+  return testing::run_cli(std::move(args));
 }
 
 /// A small image_fit run on `image`: a 2^12-entry grid up to the image's resolution.

@@ -7,6 +7,7 @@
 // (encodings, networks, losses) are checked by tests/neural/test_neural_config_docs.cpp.
 // nrlab-test-labels: integration
 #include "core/base/log.h"
+#include "core/experiment/sweep_spec.h"
 #include "core/image/image_io.h"
 #include "core/render/integrator.h"
 #include "core/render/render_job.h"
@@ -95,7 +96,30 @@ TEST(ConfigDocs, EveryKeyTheCodeReadsIsDocumented) {
       run_render_job(cfg, dir / entry.path().stem().string(), "");
     } else if (rel.rfind("scenes/", 0) == 0) {
       load_scene(entry.path().string());
+    } else if (rel.rfind("sweeps/", 0) == 0) {
+      load_sweep_spec(entry.path());
     }
+  }
+  // A sweep spec with every kind of axis and every section; a render against a reference.
+  dir.write("base.yaml", "scene: builtin:cornell_box\n");
+  load_sweep_spec(dir.write(
+      "sweep.yaml",
+      "name: s\ncommand: render\nbase: base.yaml\nset: {sampler.spp: 1}\nseed_key: sampler.seed\n"
+      "seed_start: 0\nrepeats: 2\nreference: {set: {sampler.spp: 4}, key: metrics.reference, "
+      "output: image.exr}\n"
+      "axes:\n  - grid: {film.filter: [box]}\n  - zip: {a: [1], b: [2]}\n"
+      "  - random: {samples: 1, seed: 0, keys: {c: {uniform: [0, 1]}, d: {log_uniform: [1, 2]},"
+      " e: {int: [1, 2]}, f: {choice: [x]}}}\n"
+      "resources: {threads: 1, memory: 1G, time_minutes: 5}\n"
+      "slurm: {partition: p, max_parallel: 2, retries: 1, sbatch_args: [--account=a]}\n"
+      "report: {metric: rmse, better: lower}\n"));
+  write_image(dir / "ref.exr", Image(8, 8, 3, 0.5f));
+  {
+    Config cfg = Config::parse("scene: builtin:cornell_box\nfilm: {resolution: [8, 8]}\n"
+                               "sampler: {spp: 1}\nthreads: 1\n",
+                               "<docs test>", "render");
+    cfg.apply_override("metrics.reference=" + (dir / "ref.exr").string());
+    run_render_job(cfg, dir / "with_reference", "");
   }
   // 2. Every registered component with its defaults.
   for (const auto& name : integrator_registry().names()) {

@@ -350,7 +350,7 @@ table{border-collapse:collapse;font-size:.9em;margin:.5em 0}th,td{border:1px sol
 th{background:#f3f3f3}td.l,th.l{text-align:left}tr.front td{background:#fff7d6}
 pre{background:#f6f6f6;padding:.8em;overflow:auto;font-size:.85em;max-height:30em}
 figure{display:inline-block;margin:.4em;vertical-align:top}figure img{max-width:100%}
-.figs figure img{width:620px}.row{display:flex;flex-wrap:wrap}.row figure img{width:300px;image-rendering:pixelated}
+.figs figure img{width:620px}.row{display:flex;flex-wrap:wrap}.row figure{flex:0 0 auto}.row figure img{width:300px;image-rendering:pixelated}
 .crop img{width:192px!important}figcaption{font-size:.8em;color:#555;max-width:320px}
 .panel{border:1px solid #e5e5e5;margin:.8em 0;padding:.4em}.caption{font-weight:600;margin:.2em .4em}
 .warn{color:#a00}.n{color:#777;font-size:.85em}.ok{color:#070}.failed,.timeout{color:#a00}
@@ -402,7 +402,8 @@ const char* kProtocol =
 // --- Run report ----------------------------------------------------------------------------
 
 /// Figures of one run's metrics.jsonl: training loss and every evaluation metric against time.
-void run_curve_figures(const std::vector<Json>& lines, const std::string& prefix, Json& figures) {
+void run_curve_figures(const std::vector<Json>& lines, const std::string& time_label, Json& figures) {
+  const std::string prefix;
   std::vector<double> t, loss;
   std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> evals;
   for (const Json& l : lines) {
@@ -418,22 +419,23 @@ void run_curve_figures(const std::vector<Json>& lines, const std::string& prefix
     } else if (kind->as_string() == "eval") {
       for (const auto& [k, v] : l.as_object())
         if (v.is_number() && k != "step" && k != "seconds" && k != "wall_seconds" &&
-            std::isfinite(v.as_number())) {
+            k != "spp" && k != "relmse_eps" && std::isfinite(v.as_number())) {
           evals[k].first.push_back(*secs);
           evals[k].second.push_back(v.as_number());
         }
     }
   }
   if (!loss.empty()) {
-    Json f = figure(prefix + "loss_vs_time", "lines", "training loss against training time",
-                    "training time [s]", "loss");
+    Json f = figure(prefix + "loss_vs_time", "lines", "training loss against " + time_label,
+                    time_label + " [s]", "loss");
     f.set("yscale", scale_for(loss));
     f.at("series").push_back(series("loss", t, loss));
     figures.at("figures").push_back(f);
   }
   for (const auto& [k, xy] : evals) {
-    Json f = figure(prefix + k + "_vs_time", "lines", label_of(k) + " against training time",
-                    "training time [s]", with_unit(k));
+    Json f = figure(prefix + k + "_vs_time", "lines", label_of(k) + " against " + time_label,
+                    time_label + " [s]", with_unit(k));
+    f.set("yscale", scale_for(xy.second));
     Json s = series(label_of(k), xy.first, xy.second);
     s.set("marker", true);
     f.at("series").push_back(s);
@@ -471,7 +473,8 @@ std::string run_body(const fs::path& run, const fs::path& tmp, std::vector<std::
 
   Json figures = Json::object();
   figures.set("figures", Json::array());
-  run_curve_figures(read_jsonl(run / "metrics.jsonl"), "", figures);
+  run_curve_figures(read_jsonl(run / "metrics.jsonl"),
+                    command == "render" ? "render time" : "training time", figures);
   const bool drawn = draw_figures(figures, tmp / "figures", warnings);
   if (!figures.at("figures").as_array().empty()) {
     body += "<h2>Metrics against time</h2>\n<div class=figs>\n";
@@ -656,8 +659,10 @@ std::string sweep_body(const fs::path& dir, const fs::path& tmp, std::vector<std
   }
   // Every run's metric against time, from its metrics.jsonl (training runs).
   {
-    Json f = figure("curves", "lines", label_of(metric_name) + " against training time, every run",
-                    "training time [s]", with_unit(metric));
+    const std::string time_label = command == "render" ? "render time" : "training time";
+    Json f = figure("curves", "lines", label_of(metric_name) + " against " + time_label + ", every run",
+                    time_label + " [s]", with_unit(metric));
+    std::vector<double> all_x;
     std::vector<double> all_y;
     for (const Json& r : rows) {
       std::vector<double> x, y;
@@ -668,14 +673,20 @@ std::string sweep_body(const fs::path& dir, const fs::path& tmp, std::vector<std
             y.push_back(*sy);
           }
       if (x.empty()) continue;
+      all_x.insert(all_x.end(), x.begin(), x.end());
       all_y.insert(all_y.end(), y.begin(), y.end());
       Json s = series(r.at("run").as_string(), x, y);
       s.set("marker", true);
       f.at("series").push_back(s);
     }
     if (!f.at("series").as_array().empty()) {
+      f.set("xscale", scale_for(all_x));
       f.set("yscale", scale_for(all_y));
-      if (f.at("series").as_array().size() > 6) f.set("legend", "outside");
+      const size_t n = f.at("series").as_array().size();
+      if (n > 16)
+        f.set("legend", false);  // too many to name; the tables list every run
+      else if (n > 6)
+        f.set("legend", "outside");
       f.set("width", 9.0);
       figures.at("figures").push_back(f);
     }

@@ -164,8 +164,23 @@ RenderJobResult render_job(const Config& cfg, const fs::path& out, const std::st
            integrator->to_string(), num_threads());
   try {
     RenderContext ctx{scene, *accel, camera, lights.get()};
+    // With a reference, every pass logs its error to metrics.jsonl: the run's convergence
+    // against render time (what a report plots).
+    std::string metrics_lines;
+    if (!reference.empty())
+      render_options.on_pass = [&](const Film& film, int spp_done, double seconds) {
+        ImageMetrics m = compute_metrics(film.mean().with_channels(3), reference);
+        Json line = m.to_json();
+        line.set("kind", "eval");
+        line.set("step", spp_done);
+        line.set("spp", spp_done);
+        line.set("seconds", seconds);
+        metrics_lines += line.dump() + "\n";
+        write_file_atomic(run / "metrics.jsonl", metrics_lines);
+      };
     Stopwatch render_watch;
     RenderResult result = render(ctx, *integrator, *sampler, filter, render_options);
+    if (!metrics_lines.empty()) run.add_output("metrics", "metrics.jsonl");
     timer("render").add_seconds(render_watch.seconds());
     EmbreeScene::flush_thread_counters();
 

@@ -58,7 +58,9 @@ RenderResult render(const RenderContext& ctx, Integrator& integrator, const Samp
   ProgressBar bar("render", static_cast<int64_t>(res.x) * res.y * options.spp, "samples",
                   options.progress ? ProgressBar::Mode::Auto : ProgressBar::Mode::Silent);
   int done = 0;
-  int pass_spp = options.max_seconds > 0 ? 1 : options.spp;
+  const bool progressive = options.max_seconds > 0 || options.on_pass;
+  int pass_spp = progressive ? 1 : options.spp;
+  double callback_seconds = 0;  // spent in on_pass, not rendering
   while (done < options.spp) {
     const int first = done, count = std::min(pass_spp, options.spp - done);
     parallel_for(n_tiles, 1, [&](int64_t begin, int64_t end, int thread) {
@@ -89,14 +91,19 @@ RenderResult render(const RenderContext& ctx, Integrator& integrator, const Samp
       LightSet::flush_thread_counters();
     });
     done += count;
-    if (options.max_seconds > 0) {
-      if (watch.seconds() >= options.max_seconds) break;
+    if (options.on_pass) {
+      const double before = watch.seconds();
+      options.on_pass(result.film, done, before - callback_seconds);
+      callback_seconds += watch.seconds() - before;
+    }
+    if (progressive) {
+      if (options.max_seconds > 0 && watch.seconds() - callback_seconds >= options.max_seconds) break;
       pass_spp = std::min(pass_spp * 2, 64);
     }
   }
   bar.done();
   result.spp_done = done;
-  result.seconds = watch.seconds();
+  result.seconds = watch.seconds() - callback_seconds;
 
   // Merge per-thread tallies and publish them as named counters.
   for (int t = 0; t < n_threads; ++t) {

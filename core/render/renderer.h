@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -20,6 +21,10 @@ struct RenderOptions {
   int tile_size = 16;      ///< pixels per tile side
   bool progress = true;    ///< show a progress bar
   std::vector<Aov> aovs;   ///< AOVs rendered alongside (one extra camera ray per sample)
+  /// Called after every pass with the film so far, the spp done and the seconds of rendering
+  /// (the callback's own time excluded). Setting it renders in growing passes (1, 2, 4, ...,
+  /// 64 spp) even without a time budget; the image is the same bits either way.
+  std::function<void(const Film& film, int spp_done, double seconds)> on_pass;
 
   /// Reads `max_seconds`, `tile_size` and `aovs` from the render section (spp comes from the
   /// sampler).

@@ -95,6 +95,17 @@ TEST(Sweep, LocalSweepRunsResumesAndReports) {
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "run,status,sampler.spp,seed,metric.mse,metric.rmse,metric.relmse,metric.psnr_srgb,"
             "metric.ssim_srgb,time_seconds,wall_seconds,peak_memory_mib,spp,attempts,executor");
+  // Each render logged its convergence against the reference, pass by pass (1, 3, 7, 15, 16
+  // spp); the last line is the final error.
+  {
+    std::ifstream in(out / "runs/003_spp=16_seed=1/metrics.jsonl");
+    std::vector<Json> lines;
+    for (std::string line; std::getline(in, line);) lines.push_back(Json::parse(line));
+    ASSERT_EQ(lines.size(), 5u);
+    EXPECT_EQ(lines.back().at("spp").as_number(), 16);
+    EXPECT_EQ(lines.back().at("rmse").as_number(), rows[3].at("metric.rmse").as_number());
+    EXPECT_GT(lines.front().at("rmse").as_number(), lines.back().at("rmse").as_number());
+  }
   // The same seed renders the same image in any run: the two repeats differ, reruns would not.
   EXPECT_NE(rows[0].at("metric.rmse").as_number(), rows[1].at("metric.rmse").as_number());
 
@@ -123,7 +134,7 @@ TEST(Sweep, LocalSweepRunsResumesAndReports) {
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   const fs::path index = out / "report/index.html";
   for (const char* f : {"figures/pareto_time.png", "figures/pareto_time.pdf",
-                        "figures/pareto_time.svg", "figures/metric_vs_spp.png",
+                        "figures/pareto_time.svg", "figures/metric_vs_spp.png", "figures/curves.png",
                         "images/p000_reference.png", "images/p000_error.png",
                         "images/p000_crop0_result.png"})
     EXPECT_TRUE(fs::exists(out / "report" / f)) << f;

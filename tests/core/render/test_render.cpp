@@ -1,6 +1,7 @@
 // The film's guards and variance, the renderer's determinism across thread counts and its
 // time budget, and ambient occlusion against an analytic answer.
 // nrlab-test-labels: unit statistical
+#include <algorithm>
 #include <cmath>
 
 #include "core/accel/embree_scene.h"
@@ -126,6 +127,30 @@ TEST(Renderer, TimeBudgetStopsAfterAPass) {
   for (int y = 0; y < 16; ++y)
     for (int x = 0; x < 16; ++x)
       ASSERT_EQ(r.film.sample_count(x, y), static_cast<uint32_t>(r.spp_done));
+}
+
+TEST(Renderer, PassCallbackSeesEveryPassAndLeavesTheImageUnchanged) {
+  Fixture f = make_fixture("builtin:cornell_box", {12, 10});
+  RenderContext ctx = f.ctx();
+  auto sampler = create_sampler(yaml("type: sobol\nspp: 20\n"));
+  auto integrator = create_integrator(yaml("type: path\nmax_depth: 3\n"));
+  RenderOptions o;
+  o.spp = 20;
+  o.progress = false;
+  const std::vector<float> one_pass = render(ctx, *integrator, *sampler, PixelFilter{}, o).film.mean().values();
+  std::vector<int> passes;
+  std::vector<double> seconds;
+  o.on_pass = [&](const Film& film, int spp_done, double s) {
+    passes.push_back(spp_done);
+    seconds.push_back(s);
+    EXPECT_EQ(film.sample_count(3, 4), static_cast<uint32_t>(spp_done));
+  };
+  RenderResult r = render(ctx, *integrator, *sampler, PixelFilter{}, o);
+  // Growing passes 1, 2, 4, 8, then the rest; the same samples, so the same bits.
+  EXPECT_EQ(passes, (std::vector<int>{1, 3, 7, 15, 20}));
+  EXPECT_TRUE(std::is_sorted(seconds.begin(), seconds.end()));
+  EXPECT_LE(seconds.back(), r.seconds + 1e-9);
+  EXPECT_EQ(r.film.mean().values(), one_pass);
 }
 
 TEST(AmbientOcclusion, MatchesTheAnalyticDiskOccluder) {

@@ -84,6 +84,7 @@ struct QueueState {
   std::map<std::string, std::map<int, std::string>> tasks;  ///< job -> task -> state
   std::map<std::string, std::map<int, std::string>> raw;    ///< job -> task -> raw job id
   bool any_active = false;
+  bool answered = true;  ///< false when squeue itself failed (the controller did not answer)
   std::map<std::string, std::string> stuck;  ///< job -> the reason it can never start
 };
 
@@ -99,6 +100,10 @@ QueueState query_queue(const std::vector<std::string>& jobs, const fs::path& err
   if (jobs.empty()) return q;
   CommandResult r =
       capture("squeue -h -t all -j " + join(jobs, ",") + " -o '%A|%F|%K|%T|%r'", err);
+  if (r.code != 0) {
+    q.answered = false;
+    return q;
+  }
   std::stringstream ss(r.out);
   for (std::string line; std::getline(ss, line);) {
     std::vector<std::string> f;
@@ -282,11 +287,24 @@ void execute_slurm(const fs::path& dir, const Json& plan, const SweepResources& 
     std::map<int, std::string> raw;    // index -> raw job id
     std::string reference_state;
     auto last_report = std::chrono::steady_clock::now();
+    int unanswered = 0;
     while (true) {
       std::vector<std::string> watch;
       if (!reference_job.empty()) watch.push_back(reference_job);
       if (!array_job.empty()) watch.push_back(array_job);
       QueueState q = query_queue(watch, sub.err);
+      if (!q.answered && !detail::g_sweep_interrupted) {
+        // A busy or restarting controller: ask again, for a few minutes at most.
+        if (++unanswered * poll_seconds > 300)
+          throw InputError(sub.err.string(),
+                           format("squeue has not answered for 5 minutes; job(s) {} may still "
+                                  "run: wait for them (or scancel them) before running the sweep "
+                                  "again, which resubmits what has not finished",
+                                  join(all_jobs, ", ")));
+        std::this_thread::sleep_for(std::chrono::duration<double>(poll_seconds));
+        continue;
+      }
+      unanswered = 0;
       if (!reference_job.empty() && q.tasks[reference_job].count(-1))
         reference_state = q.tasks[reference_job][-1];
       for (const auto& [task, st] : q.tasks[array_job]) state[task] = st;

@@ -64,6 +64,63 @@ double estimated_rmse(const Film& film) {
 
 }  // namespace
 
+RenderSetup read_render_setup(const Config& cfg, const std::string& name_in,
+                              const std::function<void()>& read_more) {
+  if (!cfg.has("scene"))
+    cfg.fail("scene", "a render config needs a scene (builtin:NAME, a file, or a map)");
+  RenderSetup s;
+  int threads = cfg.get<int>("threads", 0);
+  if (threads < 0) cfg.fail("threads", "must be >= 0 (0 = all cores)");
+  set_num_threads(threads);
+
+  Config film_cfg = cfg.child("film");
+  s.resolution = film_cfg.get<Vec2i>("resolution", {256, 256});
+  if (s.resolution.x <= 0 || s.resolution.y <= 0 || s.resolution.x > 16384 ||
+      s.resolution.y > 16384)
+    film_cfg.fail("resolution", "must be two integers in [1, 16384]");
+  s.filter = PixelFilter::from_config(film_cfg);
+
+  s.sampler = create_sampler(cfg.child("sampler"));
+  s.integrator = create_integrator(cfg.child("integrator"));
+  s.options = RenderOptions::from_config(cfg.child("render"), s.sampler->samples_per_pixel());
+  s.accel = AccelOptions::from_config(cfg.child("accel"));
+
+  Config out_cfg = cfg.child("output");
+  s.name = name_in.empty() ? out_cfg.get<std::string>("name", "render") : name_in;
+  s.write_exr = out_cfg.get<bool>("exr", true);
+  s.write_png = out_cfg.get<bool>("png", true);
+  s.write_variance = out_cfg.get<bool>("variance", true);
+  s.png_alpha = out_cfg.get<bool>("png_alpha", false);
+  s.tone_map = ToneMapOptions::from_config(out_cfg);
+
+  // An optional reference image: the run reports its error against it (RMSE, relMSE, PSNR).
+  Config metrics_cfg = cfg.child("metrics");
+  if (metrics_cfg.has("reference")) s.reference = metrics_cfg.require_path("reference");
+
+  std::optional<CameraDesc> camera_override;
+  if (cfg.has("camera")) camera_override = parse_camera(cfg.child("camera"));
+  std::string camera_name = cfg.get<std::string>("camera_name", "");
+
+  if (read_more) read_more();
+  {
+    ScopedTimer t("load_scene");
+    s.scene = load_scene_from(cfg);
+  }
+  cfg.check_unused();
+
+  // The camera: the config's, the scene's camera of that name, or the scene's first.
+  if (camera_override) {
+    s.camera = *camera_override;
+  } else if (!camera_name.empty()) {
+    int i = s.scene.find_camera(camera_name);
+    if (i < 0) cfg.fail("camera_name", format("the scene has no camera called '{}'", camera_name));
+    s.camera = s.scene.cameras[static_cast<size_t>(i)];
+  } else if (!s.scene.cameras.empty()) {
+    s.camera = s.scene.cameras[0];
+  }
+  return s;
+}
+
 namespace {
 
 RenderJobResult render_job(const Config& cfg, const fs::path& out, const std::string& name_in,
@@ -71,62 +128,21 @@ RenderJobResult render_job(const Config& cfg, const fs::path& out, const std::st
   Stopwatch wall;
   if (!check_only) reset_stats();
 
-  // --- Read and validate the whole config before any heavy work -------------------------------
-  if (!cfg.has("scene"))
-    cfg.fail("scene", "a render config needs a scene (builtin:NAME, a file, or a map)");
-  int threads = cfg.get<int>("threads", 0);
-  if (threads < 0) cfg.fail("threads", "must be >= 0 (0 = all cores)");
-  set_num_threads(threads);
-
-  Config film_cfg = cfg.child("film");
-  Vec2i resolution = film_cfg.get<Vec2i>("resolution", {256, 256});
-  if (resolution.x <= 0 || resolution.y <= 0 || resolution.x > 16384 || resolution.y > 16384)
-    film_cfg.fail("resolution", "must be two integers in [1, 16384]");
-  PixelFilter filter = PixelFilter::from_config(film_cfg);
-
-  std::unique_ptr<Sampler> sampler = create_sampler(cfg.child("sampler"));
-  std::unique_ptr<Integrator> integrator = create_integrator(cfg.child("integrator"));
-  RenderOptions render_options =
-      RenderOptions::from_config(cfg.child("render"), sampler->samples_per_pixel());
-  AccelOptions accel_options = AccelOptions::from_config(cfg.child("accel"));
-
-  Config out_cfg = cfg.child("output");
-  std::string name = name_in.empty() ? out_cfg.get<std::string>("name", "render") : name_in;
-  bool write_exr = out_cfg.get<bool>("exr", true);
-  bool write_png = out_cfg.get<bool>("png", true);
-  bool write_variance = out_cfg.get<bool>("variance", true);
-  bool png_alpha = out_cfg.get<bool>("png_alpha", false);
-  ToneMapOptions tone_map = ToneMapOptions::from_config(out_cfg);
-
-  // An optional reference image: the run reports its error against it (RMSE, relMSE, PSNR).
-  Config metrics_cfg = cfg.child("metrics");
-  const fs::path reference_path =
-      metrics_cfg.has("reference") ? metrics_cfg.require_path("reference") : fs::path();
-
-  std::optional<CameraDesc> camera_override;
-  if (cfg.has("camera")) camera_override = parse_camera(cfg.child("camera"));
-  std::string camera_name = cfg.get<std::string>("camera_name", "");
-
-  Scene scene;
-  {
-    ScopedTimer t("load_scene");
-    scene = load_scene_from(cfg);
-  }
-  cfg.check_unused();
-
-  // --- Camera ----------------------------------------------------------------------------------
-  CameraDesc cam_desc;
-  if (camera_override) {
-    cam_desc = *camera_override;
-  } else if (!camera_name.empty()) {
-    int i = scene.find_camera(camera_name);
-    if (i < 0) cfg.fail("camera_name", format("the scene has no camera called '{}'", camera_name));
-    cam_desc = scene.cameras[static_cast<size_t>(i)];
-  } else if (!scene.cameras.empty()) {
-    cam_desc = scene.cameras[0];
-  } else {
+  RenderSetup setup = read_render_setup(cfg, name_in);
+  if (!setup.camera)
     cfg.fail("camera", "the scene defines no camera; add a `camera:` section to the render config");
-  }
+  Scene& scene = setup.scene;
+  const Vec2i resolution = setup.resolution;
+  const PixelFilter& filter = setup.filter;
+  std::unique_ptr<Sampler>& sampler = setup.sampler;
+  std::unique_ptr<Integrator>& integrator = setup.integrator;
+  RenderOptions& render_options = setup.options;
+  const std::string& name = setup.name;
+  const bool write_exr = setup.write_exr, write_png = setup.write_png,
+             write_variance = setup.write_variance, png_alpha = setup.png_alpha;
+  const ToneMapOptions& tone_map = setup.tone_map;
+  const fs::path& reference_path = setup.reference;
+  const CameraDesc& cam_desc = *setup.camera;
   Camera camera(cam_desc, resolution);
   if (check_only) return {};
 
@@ -147,7 +163,7 @@ RenderJobResult render_job(const Config& cfg, const fs::path& out, const std::st
   std::unique_ptr<EmbreeScene> accel;
   {
     ScopedTimer t("build_bvh");
-    accel = std::make_unique<EmbreeScene>(scene, accel_options);
+    accel = std::make_unique<EmbreeScene>(scene, setup.accel);
   }
   check_camera_outside(scene, *accel, camera.position());
   std::unique_ptr<LightSet> lights;

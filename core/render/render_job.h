@@ -4,12 +4,47 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 
+#include "core/accel/accel_options.h"
 #include "core/base/json.h"
+#include "core/camera/camera.h"
+#include "core/camera/filter.h"
 #include "core/config/config.h"
+#include "core/image/tonemap.h"
+#include "core/render/integrator.h"
+#include "core/render/renderer.h"
+#include "core/sampling/sampler.h"
+#include "core/scene/scene.h"
 
 namespace nrlab {
+
+/// A render config read and validated: the scene, film, filter, sampler, integrator, render
+/// and accel options, outputs, the reference, and the camera (the config's `camera`, the
+/// scene's camera named `camera_name`, or the scene's first; none if it has none). What
+/// run_render_job renders, and what jobs that render many views of a scene start from.
+struct RenderSetup {
+  Scene scene;
+  Vec2i resolution{256, 256};
+  PixelFilter filter;
+  std::unique_ptr<Sampler> sampler;
+  std::unique_ptr<Integrator> integrator;
+  RenderOptions options;
+  AccelOptions accel;
+  std::string name;
+  bool write_exr = true, write_png = true, write_variance = true, png_alpha = false;
+  ToneMapOptions tone_map;
+  std::filesystem::path reference;  ///< metrics.reference (empty: none)
+  std::optional<CameraDesc> camera;
+};
+
+/// Reads every key of a render config (and sets the thread count); `read_more` reads further
+/// sections before the unknown-key check (a dataset config's `dataset:`). Loads the scene.
+RenderSetup read_render_setup(const Config& config, const std::string& name,
+                              const std::function<void()>& read_more = {});
 
 struct RenderJobResult {
   std::filesystem::path run_dir;

@@ -112,6 +112,7 @@ const CommandRegistry& commands() {
     register_bench_command(r);
     register_train_command(r);
     register_sweep_command(r);
+    register_dataset_command(r);
     return r;
   }();
   return registry;

@@ -64,5 +64,6 @@ void register_info_command(CommandRegistry& r);
 void register_bench_command(CommandRegistry& r);
 void register_train_command(CommandRegistry& r);
 void register_sweep_command(CommandRegistry& r);  // sweep and report
+void register_dataset_command(CommandRegistry& r);
 
 }  // namespace nrlab::cli

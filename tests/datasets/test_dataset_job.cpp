@@ -1,0 +1,114 @@
+// nrlab dataset: a tiny dataset of the benchmark object in the Blender / instant-ngp format:
+// every file is there, the transforms hold each camera's pose (looking at the target, OpenGL
+// convention) and intrinsics, PNGs carry coverage as alpha, the noise ceiling is measured, the
+// same config is found in the cache, a changed one is not, bad input fails before rendering,
+// and every key read is documented.
+// nrlab-test-labels: integration
+#include "core/base/error.h"
+#include "core/base/json.h"
+#include "core/base/log.h"
+#include "core/image/image_io.h"
+#include "datasets/generate/dataset_job.h"
+#include "tests/testing/config_docs.h"
+#include "tests/testing/testing.h"
+
+namespace nrlab::datasets {
+namespace {
+
+namespace fs = std::filesystem;
+
+Config tiny_config(const std::vector<std::string>& overrides = {}) {
+  Config cfg = Config::load(testing::source_dir() / "configs/datasets/benchmark_object.yaml", "render");
+  cfg.apply_overrides({"film.resolution=[24,16]", "sampler.spp=4", "integrator.max_depth=3",
+                       "dataset.splits.train=3", "dataset.splits.val=1", "dataset.splits.test=2",
+                       "threads=2"});
+  cfg.apply_overrides(overrides);
+  return cfg;
+}
+
+TEST(DatasetJob, WritesTheBlenderFormatAndCaches) {
+  testing::ScratchDir dir;
+  set_log_level(LogLevel::Warn);
+  DatasetJobResult r = run_dataset_job(tiny_config({"dataset.cache=" + (dir / "cache").string()}), {}, "");
+  EXPECT_FALSE(r.cached);
+  EXPECT_EQ(r.dir.parent_path(), dir / "cache");
+  EXPECT_EQ(r.dir.filename().string().rfind("benchmark_object-", 0), 0u) << r.dir;
+  for (const char* f : {"transforms_train.json", "transforms_val.json", "transforms_test.json",
+                        "dataset.json", "config.yaml", "train/r_002.png", "train/r_002.exr",
+                        "train/r_002_depth.exr", "train/r_002_normal.exr", "val/r_000.png",
+                        "test/r_001.png"})
+    EXPECT_TRUE(fs::exists(r.dir / f)) << f;
+  EXPECT_FALSE(fs::exists(r.dir / "train/r_003.png"));
+
+  const Json t = Json::parse_file((r.dir / "transforms_test.json").string());
+  EXPECT_NEAR(t.at("camera_angle_x").as_number(), 40 * kPi / 180, 1e-6);
+  EXPECT_EQ(t.at("w").as_number(), 24);
+  EXPECT_EQ(t.at("h").as_number(), 16);
+  EXPECT_NEAR(t.at("fl_x").as_number(), 12 / std::tan(20 * kPi / 180), 1e-6);
+  ASSERT_EQ(t.at("frames").as_array().size(), 2u);
+  for (const Json& f : t.at("frames").as_array()) {
+    const Json& m = f.at("transform_matrix");
+    ASSERT_EQ(m.as_array().size(), 4u);
+    // OpenGL camera-to-world: the camera looks down its -z axis, at the target (the origin),
+    // from the configured radius.
+    Vec3f eye(m.at(0).at(3).as_number(), m.at(1).at(3).as_number(), m.at(2).at(3).as_number());
+    Vec3f back(m.at(0).at(2).as_number(), m.at(1).at(2).as_number(), m.at(2).at(2).as_number());
+    EXPECT_NEAR(length(eye), 4.f, 1e-4f);
+    EXPECT_NEAR(dot(normalize(eye), back), 1.f, 1e-4f);
+    EXPECT_GT(eye.y, 0.f) << "on the upper hemisphere";
+    EXPECT_EQ(m.at(3).at(3).as_number(), 1);
+  }
+  // Different splits see the object from different places.
+  const Json train = Json::parse_file((r.dir / "transforms_train.json").string());
+  EXPECT_NE(train.at("frames").at(0).at("transform_matrix").dump(),
+            t.at("frames").at(0).at("transform_matrix").dump());
+
+  // RGBA PNGs: the object covers some pixels, the empty background none.
+  Image png = read_image(r.dir / "test/r_000.png");
+  ASSERT_EQ(png.channels(), 4);
+  float min_a = 1, max_a = 0;
+  for (int y = 0; y < png.height(); ++y)
+    for (int x = 0; x < png.width(); ++x) {
+      min_a = std::min(min_a, png.at(x, y, 3));
+      max_a = std::max(max_a, png.at(x, y, 3));
+    }
+  EXPECT_EQ(min_a, 0.f);
+  EXPECT_EQ(max_a, 1.f);
+  const Json nc = r.info.at("noise_ceiling");
+  EXPECT_GT(nc.at("psnr_srgb").as_number(), 10);
+  EXPECT_LT(nc.at("psnr_srgb").as_number(), 80) << "two independent renders differ";
+
+  // The same config is cached; another one is a new dataset.
+  const auto stamp = fs::last_write_time(r.dir / "dataset.json");
+  DatasetJobResult again = run_dataset_job(tiny_config({"dataset.cache=" + (dir / "cache").string()}), {}, "");
+  EXPECT_TRUE(again.cached);
+  EXPECT_EQ(again.dir, r.dir);
+  EXPECT_EQ(fs::last_write_time(r.dir / "dataset.json"), stamp);
+  DatasetJobResult other = run_dataset_job(
+      tiny_config({"dataset.cache=" + (dir / "cache").string(), "sampler.spp=2"}), {}, "");
+  EXPECT_FALSE(other.cached);
+  EXPECT_NE(other.dir, r.dir);
+  // No temporary folder is left behind.
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(dir / "cache")) entries += e.path().filename().string()[0] != '.';
+  EXPECT_EQ(entries, 2);
+  set_log_level(LogLevel::Info);
+  EXPECT_EQ(testing::report_undocumented_keys({"render"}), 0);
+}
+
+TEST(DatasetJob, BadInputFailsBeforeRendering) {
+  testing::ScratchDir dir;
+  const fs::path out = dir / "ds";
+  NR_EXPECT_THROW_MSG(run_dataset_job(tiny_config({"dataset.splits.test=0"}), out, ""), ConfigError,
+                      "dataset.splits.test");
+  NR_EXPECT_THROW_MSG(run_dataset_job(tiny_config({"dataset.cameras.type=cube"}), out, ""),
+                      ConfigError, "cube");
+  NR_EXPECT_THROW_MSG(run_dataset_job(tiny_config({"dataset.fov=30"}), out, ""), ConfigError,
+                      "dataset.fov");
+  NR_EXPECT_THROW_MSG(run_dataset_job(tiny_config({"dataset.cameras.radius=-1"}), out, ""),
+                      ConfigError, "radius");
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace nrlab::datasets

@@ -41,6 +41,7 @@ struct DatasetOptions {
   std::vector<Split> splits;
   float fov_x_deg = 40.f;
   bool alpha = true;
+  bool exr = true;
   std::vector<Aov> aovs;
   bool noise_ceiling = true;
   fs::path cache = "runs/datasets";
@@ -88,6 +89,7 @@ DatasetOptions read_dataset(const Config& root, const std::string& name_in) {
   o.fov_x_deg = d.get<float>("fov_x", o.fov_x_deg);
   if (!(o.fov_x_deg > 0 && o.fov_x_deg < 180)) d.fail("fov_x", "must be in (0, 180) degrees");
   o.alpha = d.get<bool>("alpha", o.alpha);
+  o.exr = d.get<bool>("exr", o.exr);
   o.aovs = d.has("aovs") ? parse_aovs(d, "aovs") : std::vector<Aov>{Aov::Depth, Aov::Normal};
   o.noise_ceiling = d.get<bool>("noise_ceiling", o.noise_ceiling);
   o.cache = d.has("cache") ? d.require_path("cache") : fs::path(d.get<std::string>("cache", "runs/datasets"));
@@ -194,7 +196,7 @@ DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const s
         RenderResult r = render_view(poses[static_cast<size_t>(i)], *setup.sampler);
         const std::string stem = format("{}/r_{:03}", split.name, i);
         Image mean = r.film.mean();
-        write_image(tmp / (stem + ".exr"), mean);
+        if (o.exr) write_image(tmp / (stem + ".exr"), mean);
         Image display = setup.integrator->to_display(mean, setup.tone_map).with_channels(o.alpha ? 4 : 3);
         if (o.alpha)
           for (int y = 0; y < res.y; ++y)

@@ -59,6 +59,18 @@ TEST(BlenderDataset, ReadsBackWhatTheDatasetJobWrites) {
   EXPECT_GT(empty, 0);
 }
 
+TEST(BlenderDataset, ReadsTheCheckedInFixture) {
+  const fs::path root = testing::source_dir() / "datasets/fixtures/tiny_object";
+  MultiViewSplit train = load_blender_split(root, "train"), test = load_blender_split(root, "test");
+  EXPECT_EQ(train.frames.size(), 16u);
+  EXPECT_EQ(test.frames.size(), 4u);
+  EXPECT_TRUE(train.has_alpha);
+  for (const DatasetFrame& f : train.frames) {
+    EXPECT_EQ(f.intrinsics.width, 32);
+    EXPECT_NEAR(length(f.world_from_camera.point(Vec3f(0.f))), 4.f, 1e-4f);
+  }
+}
+
 /// A 4x3 RGB PNG and an instant-ngp style transforms.json around it.
 struct NgpFiles {
   testing::ScratchDir dir;

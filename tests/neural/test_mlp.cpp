@@ -91,9 +91,13 @@ TEST(Activations, ValuesAndGradients) {
     for (int64_t i = 0; i < x.numel(); ++i)
       EXPECT_NEAR(y[i].item<double>(), reference(fn, x[i].item<double>()), 1e-12);
     auto f = [&](const torch::Tensor& t) { return fn(t); };
+    torch::manual_seed(11);
     torch::Tensor w = torch::rand({x.numel()}, torch::kFloat64);
+    // Central differences of sum(f(x) w) with a step of 1e-6 carry a round-off of about
+    // |sum(f w)| * 1e-16 / 1e-6 (up to 1e-8 with exp(4) in the sum): the absolute tolerance
+    // must cover it (1e-9 failed now and then for exp, depending on the random weights).
     testing::expect_gradients_match(testing::autograd_gradient(f, x, w),
-                                    testing::numeric_gradient(f, x, w, 1e-6), 1e-6, 1e-9,
+                                    testing::numeric_gradient(f, x, w, 1e-6), 1e-6, 1e-7,
                                     fn.to_string());
   }
   EXPECT_EQ((ActivationFn{Activation::LeakyRelu, 0.2}).to_string(), "leaky_relu(slope=0.2)");

@@ -1,0 +1,153 @@
+#include "neural/nerf/occupancy_grid.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/base/check.h"
+#include "core/base/error.h"
+#include "core/base/format.h"
+
+namespace nrlab::neural {
+
+OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& o) : m_options(o) {
+  if (o.resolution < 1 || o.resolution > 1024)
+    throw Error(format("occupancy grid: resolution {} must be in [1, 1024]", o.resolution));
+  if (o.box.empty() || !(min_component(o.box.diagonal()) > 0))
+    throw Error("occupancy grid: the box must have a positive size on every axis");
+  if (!(o.decay >= 0 && o.decay <= 1)) throw Error("occupancy grid: decay must be in [0, 1]");
+  m_res = static_cast<size_t>(o.resolution);
+  m_cell = o.box.diagonal() / static_cast<float>(o.resolution);
+  m_density.assign(m_res * m_res * m_res, 0.f);
+  m_bits.assign((m_density.size() + 63) / 64, 0);
+  // Until the first update every cell counts as occupied: nothing is skipped before the
+  // density field has been looked at.
+  std::fill(m_bits.begin(), m_bits.end(), ~uint64_t{0});
+}
+
+bool OccupancyGrid::occupied(int x, int y, int z) const {
+  const size_t i = index(x, y, z);
+  return (m_bits[i >> 6] >> (i & 63)) & 1;
+}
+
+bool OccupancyGrid::occupied_at(const Vec3f& p) const {
+  if (!m_options.box.contains(p)) return false;
+  const Vec3f u = (p - m_options.box.min) / m_cell;
+  const int r = static_cast<int>(m_res) - 1;
+  return occupied(std::clamp(static_cast<int>(u.x), 0, r), std::clamp(static_cast<int>(u.y), 0, r),
+                  std::clamp(static_cast<int>(u.z), 0, r));
+}
+
+int64_t OccupancyGrid::occupied_count() const {
+  int64_t n = 0;
+  for (size_t i = 0; i < m_density.size(); ++i) n += (m_bits[i >> 6] >> (i & 63)) & 1;
+  return n;
+}
+
+void OccupancyGrid::update(const DensityFn& density, Pcg32& rng) {
+  // The cells to look at: all during warm-up, later a quarter at random plus every occupied one.
+  std::vector<uint32_t> cells;
+  const size_t n_cells = m_density.size();
+  if (m_updates < m_options.warmup_updates) {
+    cells.resize(n_cells);
+    for (size_t i = 0; i < n_cells; ++i) cells[i] = static_cast<uint32_t>(i);
+  } else {
+    for (size_t k = 0; k < n_cells / 4; ++k)
+      cells.push_back(rng.uniform_u32(static_cast<uint32_t>(n_cells)));
+    for (size_t i = 0; i < n_cells; ++i)
+      if ((m_bits[i >> 6] >> (i & 63)) & 1) cells.push_back(static_cast<uint32_t>(i));
+  }
+  std::vector<float> xyz(cells.size() * 3), sigma(cells.size());
+  for (size_t k = 0; k < cells.size(); ++k) {
+    const size_t i = cells[k];
+    const size_t x = i % m_res, y = (i / m_res) % m_res, z = i / (m_res * m_res);
+    const Vec3f u(static_cast<float>(x) + rng.next_float(), static_cast<float>(y) + rng.next_float(),
+                  static_cast<float>(z) + rng.next_float());
+    const Vec3f p = m_options.box.min + u * m_cell;
+    xyz[3 * k] = p.x;
+    xyz[3 * k + 1] = p.y;
+    xyz[3 * k + 2] = p.z;
+  }
+  density(xyz.data(), static_cast<int64_t>(cells.size()), sigma.data());
+  // Decay everything once, then raise the cells looked at (a cell listed twice keeps the max).
+  for (float& d : m_density) d *= m_options.decay;
+  for (size_t k = 0; k < cells.size(); ++k) {
+    const float s = std::isfinite(sigma[k]) ? sigma[k] : 0.f;  // NaN density never occupies
+    m_density[cells[k]] = std::max(m_density[cells[k]], s);
+  }
+  ++m_updates;
+  rebuild_bitfield();
+}
+
+void OccupancyGrid::rebuild_bitfield() {
+  std::fill(m_bits.begin(), m_bits.end(), 0);
+  const int r = static_cast<int>(m_res);
+  auto set = [&](int x, int y, int z) {
+    const size_t i = index(x, y, z);
+    m_bits[i >> 6] |= uint64_t{1} << (i & 63);
+  };
+  for (int z = 0; z < r; ++z)
+    for (int y = 0; y < r; ++y)
+      for (int x = 0; x < r; ++x) {
+        if (!(m_density[index(x, y, z)] > m_options.threshold)) continue;
+        if (!m_options.dilate) {
+          set(x, y, z);
+          continue;
+        }
+        for (int dz = std::max(0, z - 1); dz <= std::min(r - 1, z + 1); ++dz)
+          for (int dy = std::max(0, y - 1); dy <= std::min(r - 1, y + 1); ++dy)
+            for (int dx = std::max(0, x - 1); dx <= std::min(r - 1, x + 1); ++dx) set(dx, dy, dz);
+      }
+}
+
+MarchedSamples OccupancyGrid::march(const float* origins, const float* directions, int64_t n,
+                                    const MarchOptions& mo) const {
+  NR_CHECK_MSG(mo.steps_per_diagonal > 0 && mo.max_samples_per_ray > 0,
+               "march: steps_per_diagonal and max_samples_per_ray must be positive");
+  MarchedSamples out;
+  out.rays.resize(static_cast<size_t>(2 * n));
+  const Bounds3f& box = m_options.box;
+  const float step = length(box.diagonal()) / static_cast<float>(mo.steps_per_diagonal);
+  const int res = static_cast<int>(m_res);
+  for (int64_t r = 0; r < n; ++r) {
+    const Vec3f o(origins[3 * r], origins[3 * r + 1], origins[3 * r + 2]);
+    const Vec3f d(directions[3 * r], directions[3 * r + 1], directions[3 * r + 2]);
+    out.rays[static_cast<size_t>(2 * r)] = out.size();
+    int64_t count = 0;
+    float t0 = 0, t1 = 0;
+    if (length(d) > 0 && box.intersect(o, d, std::max(0.f, mo.near), kInfinity, &t0, &t1)) {
+      // March at t0 + (k + 0.5) step; in an empty cell jump to the first step past its exit.
+      float t = t0 + 0.5f * step;
+      while (t < t1 && count < mo.max_samples_per_ray) {
+        const Vec3f p = o + d * t;
+        const Vec3f u = (p - box.min) / m_cell;
+        const int cx = std::clamp(static_cast<int>(std::floor(u.x)), 0, res - 1);
+        const int cy = std::clamp(static_cast<int>(std::floor(u.y)), 0, res - 1);
+        const int cz = std::clamp(static_cast<int>(std::floor(u.z)), 0, res - 1);
+        if (occupied(cx, cy, cz)) {
+          out.positions.insert(out.positions.end(), {p.x, p.y, p.z});
+          out.t.push_back(t);
+          out.dt.push_back(step);
+          out.ray_index.push_back(static_cast<int32_t>(r));
+          ++count;
+          t += step;
+          continue;
+        }
+        // The ray's exit from this cell: the nearest cell face ahead on each axis.
+        float t_exit = t1;
+        const int c[3] = {cx, cy, cz};
+        for (int a = 0; a < 3; ++a) {
+          if (d[a] == 0) continue;
+          const float face = box.min[a] + m_cell[a] * static_cast<float>(d[a] > 0 ? c[a] + 1 : c[a]);
+          t_exit = std::min(t_exit, (face - o[a]) / d[a]);
+        }
+        // Whole steps past the exit, so the sample pattern stays aligned with t0.
+        const float k = std::ceil((std::max(t_exit, t) - t) / step + 1e-4f);
+        t += std::max(1.f, k) * step;
+      }
+    }
+    out.rays[static_cast<size_t>(2 * r + 1)] = count;
+  }
+  return out;
+}
+
+}  // namespace nrlab::neural

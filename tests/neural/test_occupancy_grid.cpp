@@ -1,0 +1,156 @@
+// The occupancy grid and ray marcher on a known sphere: no cell the sphere's surface passes
+// through is ever culled, empty space is (most of the box), marched samples lie in occupied
+// cells in front-to-back order and never skip the surface, rays that miss the box get none,
+// and a NaN density never marks a cell.
+#include <cmath>
+
+#include "core/base/error.h"
+#include "neural/nerf/occupancy_grid.h"
+#include "tests/testing/testing.h"
+
+namespace nrlab::neural {
+namespace {
+
+const Vec3f kCenter(0.1f, -0.05f, 0.02f);
+constexpr float kRadius = 0.6f;
+
+/// A solid sphere of density 50.
+void sphere_density(const float* xyz, int64_t n, float* sigma) {
+  for (int64_t i = 0; i < n; ++i) {
+    Vec3f p(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+    sigma[i] = length(p - kCenter) < kRadius ? 50.f : 0.f;
+  }
+}
+
+/// Whether the sphere's surface passes through cell (x, y, z) of a grid over [-1, 1]^3.
+bool surface_in_cell(int x, int y, int z, int res) {
+  const float s = 2.f / static_cast<float>(res);
+  const Vec3f lo(-1 + s * static_cast<float>(x), -1 + s * static_cast<float>(y), -1 + s * static_cast<float>(z));
+  const Vec3f hi = lo + Vec3f(s);
+  // Nearest and farthest points of the cell from the centre.
+  Vec3f near_p = max(lo, min(kCenter, hi));
+  float far_d = 0;
+  for (int corner = 0; corner < 8; ++corner) {
+    Vec3f c((corner & 1) ? hi.x : lo.x, (corner & 2) ? hi.y : lo.y, (corner & 4) ? hi.z : lo.z);
+    far_d = std::max(far_d, length(c - kCenter));
+  }
+  return length(near_p - kCenter) <= kRadius && far_d >= kRadius;
+}
+
+OccupancyGridOptions options(int res) {
+  OccupancyGridOptions o;
+  o.resolution = res;
+  o.warmup_updates = 2;
+  return o;
+}
+
+TEST(OccupancyGrid, NeverCullsTheSurfaceOfAKnownSphere) {
+  const int res = 32;
+  OccupancyGrid grid(options(res));
+  EXPECT_EQ(grid.occupied_count(), grid.cell_count()) << "nothing is skipped before an update";
+  Pcg32 rng(1, 2);
+  int surface_cells = 0;
+  for (int update = 0; update < 30; ++update) {
+    grid.update(sphere_density, rng);
+    for (int z = 0; z < res; ++z)
+      for (int y = 0; y < res; ++y)
+        for (int x = 0; x < res; ++x)
+          if (surface_in_cell(x, y, z, res)) {
+            if (update == 0) ++surface_cells;
+            ASSERT_TRUE(grid.occupied(x, y, z))
+                << "surface cell (" << x << ", " << y << ", " << z << ") culled after update " << update;
+          }
+  }
+  EXPECT_GT(surface_cells, 1000);
+  // Empty space is culled: the sphere fills 0.9 / 8 of the box; with the surface's cells and
+  // the dilation well under a third of the cells remain.
+  EXPECT_LT(grid.occupied_count(), grid.cell_count() / 3);
+  EXPECT_FALSE(grid.occupied_at(Vec3f(0.95f, 0.95f, 0.95f)));
+  EXPECT_TRUE(grid.occupied_at(kCenter));
+  EXPECT_FALSE(grid.occupied_at(Vec3f(3.f, 0.f, 0.f))) << "outside the box";
+}
+
+TEST(OccupancyGrid, MarchingSkipsEmptySpaceButNeverTheSurface) {
+  OccupancyGrid grid(options(32));
+  Pcg32 rng(3, 4);
+  for (int i = 0; i < 5; ++i) grid.update(sphere_density, rng);
+  // Rays from a sphere of radius 3 at random points of the box, some of which miss the sphere.
+  const int n = 400;
+  std::vector<float> o(3 * n), d(3 * n);
+  Pcg32 pick(5, 6);
+  for (int r = 0; r < n; ++r) {
+    Vec3f origin(pick.next_float() * 2 - 1, pick.next_float() * 2 - 1, pick.next_float() * 2 - 1);
+    origin = normalize(origin) * 3.f;
+    Vec3f target(pick.next_float() * 1.6f - 0.8f, pick.next_float() * 1.6f - 0.8f, pick.next_float() * 1.6f - 0.8f);
+    Vec3f dir = normalize(target - origin);
+    for (int a = 0; a < 3; ++a) {
+      o[3 * r + a] = origin[a];
+      d[3 * r + a] = dir[a];
+    }
+  }
+  MarchOptions mo;
+  mo.steps_per_diagonal = 256;
+  MarchedSamples s = grid.march(o.data(), d.data(), n, mo);
+  const float step = length(Vec3f(2.f)) / 256;
+  int hits = 0;
+  int64_t total = 0, full = 0;
+  for (int r = 0; r < n; ++r) {
+    const int64_t first = s.rays[2 * r], count = s.rays[2 * r + 1];
+    total += count;
+    const Vec3f origin(o[3 * r], o[3 * r + 1], o[3 * r + 2]), dir(d[3 * r], d[3 * r + 1], d[3 * r + 2]);
+    float t0, t1;
+    ASSERT_TRUE(Bounds3f(Vec3f(-1.f), Vec3f(1.f)).intersect(origin, dir, 0, kInfinity, &t0, &t1));
+    full += static_cast<int64_t>((t1 - t0) / step);
+    for (int64_t k = 0; k < count; ++k) {
+      const int64_t i = first + k;
+      EXPECT_EQ(s.ray_index[static_cast<size_t>(i)], r);
+      EXPECT_FLOAT_EQ(s.dt[static_cast<size_t>(i)], step);
+      if (k > 0) {
+        EXPECT_GT(s.t[static_cast<size_t>(i)], s.t[static_cast<size_t>(i - 1)]);
+      }
+      Vec3f p(s.positions[3 * i], s.positions[3 * i + 1], s.positions[3 * i + 2]);
+      EXPECT_TRUE(grid.occupied_at(p)) << "a sample in a culled cell";
+    }
+    // Where the ray enters the sphere, a sample lies within one step.
+    const Vec3f oc = origin - kCenter;
+    const float b = dot(oc, dir), c = dot(oc, oc) - kRadius * kRadius, disc = b * b - c;
+    if (disc > 0) {
+      ++hits;
+      const float t_hit = -b - std::sqrt(disc);
+      float best = kInfinity;
+      for (int64_t k = 0; k < count; ++k) best = std::min(best, std::abs(s.t[static_cast<size_t>(first + k)] - t_hit));
+      EXPECT_LE(best, step) << "ray " << r << " skipped the surface";
+    }
+  }
+  EXPECT_GT(hits, 100);
+  EXPECT_LT(hits, n);
+  EXPECT_LT(total, full / 2) << "empty space is skipped";
+
+  // Rays that miss the box, or a zero direction, get no samples.
+  const float miss_o[6] = {0, 5, 0, 5, 5, 5}, miss_d[6] = {1, 0, 0, 0, 0, 0};
+  MarchedSamples m = grid.march(miss_o, miss_d, 2, mo);
+  EXPECT_EQ(m.size(), 0);
+  EXPECT_EQ(m.rays[1], 0);
+  EXPECT_EQ(m.rays[3], 0);
+}
+
+TEST(OccupancyGrid, BeforeAnyUpdateEveryStepIsSampledAndNaNNeverOccupies) {
+  OccupancyGrid grid(options(8));
+  const float o[3] = {-2, 0.1f, 0.2f}, d[3] = {1, 0, 0};
+  MarchOptions mo;
+  mo.steps_per_diagonal = 64;
+  MarchedSamples s = grid.march(o, d, 1, mo);
+  const float step = length(Vec3f(2.f)) / 64;
+  EXPECT_NEAR(static_cast<float>(s.rays[1]), 2.f / step, 1.f);
+  mo.max_samples_per_ray = 5;
+  EXPECT_EQ(grid.march(o, d, 1, mo).rays[1], 5);
+  Pcg32 rng(7, 8);
+  grid.update([](const float*, int64_t n, float* sigma) {
+    for (int64_t i = 0; i < n; ++i) sigma[i] = std::nanf("");
+  }, rng);
+  EXPECT_EQ(grid.occupied_count(), 0);
+  NR_EXPECT_THROW_MSG(OccupancyGrid(options(0)), Error, "resolution");
+}
+
+}  // namespace
+}  // namespace nrlab::neural

@@ -1,7 +1,7 @@
 # nrlab_neural: everything that uses LibTorch (encodings, MLPs, losses, optimizers, trainer,
 # models). torch/torch.h is compiled once into a precompiled header: a translation unit that
 # includes it takes about 20 s otherwise.
-nrlab_add_library(nrlab_neural ${CMAKE_CURRENT_SOURCE_DIR} PUBLIC_LIBS nrlab_core ${TORCH_LIBRARIES})
+nrlab_add_library(nrlab_neural ${CMAKE_CURRENT_SOURCE_DIR} PUBLIC_LIBS nrlab_core nrlab_datasets ${TORCH_LIBRARIES})
 target_precompile_headers(nrlab_neural PRIVATE <torch/torch.h>)
 # LibTorch's headers are not warning-free under -Wextra -Wpedantic; they are system headers here.
 target_include_directories(nrlab_neural SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})

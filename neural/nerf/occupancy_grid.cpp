@@ -80,6 +80,13 @@ void OccupancyGrid::update(const DensityFn& density, Pcg32& rng) {
 
 void OccupancyGrid::rebuild_bitfield() {
   std::fill(m_bits.begin(), m_bits.end(), 0);
+  // instant-ngp's rule: the threshold is at most the mean density, so a field that is faint
+  // everywhere (an untrained model) keeps its denser half instead of losing every cell and,
+  // with it, every sample and gradient.
+  double mean = 0;
+  for (float d : m_density) mean += d;
+  mean /= static_cast<double>(m_density.size());
+  const float threshold = std::min(m_options.threshold, static_cast<float>(mean));
   const int r = static_cast<int>(m_res);
   auto set = [&](int x, int y, int z) {
     const size_t i = index(x, y, z);
@@ -88,7 +95,8 @@ void OccupancyGrid::rebuild_bitfield() {
   for (int z = 0; z < r; ++z)
     for (int y = 0; y < r; ++y)
       for (int x = 0; x < r; ++x) {
-        if (!(m_density[index(x, y, z)] > m_options.threshold)) continue;
+        const float d = m_density[index(x, y, z)];
+        if (!(d > 0 && d >= threshold)) continue;
         if (!m_options.dilate) {
           set(x, y, z);
           continue;

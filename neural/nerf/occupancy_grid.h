@@ -24,7 +24,8 @@ struct OccupancyGridOptions {
   int resolution = 128;         ///< cells per axis
   Bounds3f box{Vec3f(-1.f), Vec3f(1.f)};  ///< the scene box the grid covers
   float decay = 0.95f;          ///< EMA: density = max(density * decay, new density)
-  float threshold = 0.01f;      ///< a cell is occupied when its density exceeds this
+  /// A cell is occupied when its density reaches min(threshold, the mean density) (and is > 0).
+  float threshold = 0.01f;
   int warmup_updates = 16;      ///< updates that evaluate every cell
   bool dilate = true;           ///< also mark the 26 neighbours of occupied cells
 };

@@ -6,6 +6,7 @@ const MethodRegistry& methods() {
   static const MethodRegistry registry = [] {
     MethodRegistry r("method");
     register_image_fit_method(r);
+    register_nerf_method(r);
     return r;
   }();
   return registry;

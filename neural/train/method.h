@@ -63,5 +63,6 @@ const MethodRegistry& methods();
 std::unique_ptr<Method> create_method(const Config& cfg);
 
 void register_image_fit_method(MethodRegistry& r);
+void register_nerf_method(MethodRegistry& r);
 
 }  // namespace nrlab::neural

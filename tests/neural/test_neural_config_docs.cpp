@@ -59,8 +59,13 @@ TEST(NeuralConfigDocs, EveryKeyTheCodeReadsIsDocumented) {
     if (entry.path().extension() != ".yaml") continue;
     SCOPED_TRACE(entry.path().string());
     Config cfg = Config::load(entry.path(), "train");
-    if (cfg.get_optional<std::string>("method") == std::optional<std::string>("image_fit"))
+    const auto method = cfg.get_optional<std::string>("method");
+    if (method == std::optional<std::string>("image_fit"))
       cfg.apply_overrides({"data.resolution=[8,8]", "model.encoding.log2_hashmap_size=10"});
+    if (method == std::optional<std::string>("nerf"))  // the checked-in dataset, not a render
+      cfg.apply_overrides({"data.dataset=\"\"",
+                           "data.path=" + (testing::source_dir() / "datasets/fixtures/tiny_object").string(),
+                           "model.encoding.log2_hashmap_size=10", "occupancy.resolution=16"});
     neural::Trainer trainer(cfg, neural::create_method(cfg), 0);
     cfg.get<int>("threads", 0);  // read by the train job, as are the two below
     cfg.get<uint64_t>("seed", 0);

@@ -55,7 +55,8 @@ march:
   max_samples_per_ray: 1024
   min_transmittance: 1.0e-4
 train:
-  batch_size: 4096
+  batch_size: 4096             # rays of the first step; later steps fill samples_per_batch
+  samples_per_batch: 65536
   max_steps: 100000
   max_seconds: 600
   log_every: 25

@@ -102,6 +102,13 @@ class Nerf final : public Method {
     Config train = cfg.child("train");
     m_batch = train.get<int64_t>("batch_size", 4096);
     if (m_batch < 1 || m_batch > (1 << 20)) train.fail("batch_size", "rays per batch, in [1, 2^20]");
+    // instant-ngp's fixed budget of samples per batch: the number of rays adapts to how many
+    // samples a ray takes (many while the occupancy grid is young, few once it has culled).
+    m_sample_budget = train.get<int64_t>("samples_per_batch", 1 << 18);
+    if (m_sample_budget < 1) train.fail("samples_per_batch", "must be >= 1");
+    m_max_rays = train.get<int64_t>("max_batch_rays", 1 << 16);
+    if (m_max_rays < m_batch) train.fail("max_batch_rays", "must be >= train.batch_size");
+    m_rays = m_batch;
 
     Config model = cfg.child("model");
     EncodingPtr pos = create_encoding(model.child("encoding").as_root("encoding"), 3);
@@ -151,7 +158,7 @@ class Nerf final : public Method {
                   m_model->to_string(), n, m_grid->options().resolution, m_loss->to_string());
   }
   torch::nn::Module& model() override { return *m_model; }
-  int64_t batch_size() const override { return m_batch; }
+  int64_t batch_size() const override { return m_rays; }
 
   std::vector<ParamGroup> parameter_groups() override {
     ParamGroup grid{"grid", m_model->position_encoding().grid_parameters(), true};
@@ -168,12 +175,13 @@ class Nerf final : public Method {
   }
 
   StepOutput train_step(int64_t, Pcg32& rng) override {
-    std::vector<float> origins(3 * m_batch), dirs(3 * m_batch);
-    torch::Tensor target = torch::empty({m_batch, 3}), background = torch::empty({m_batch, 3});
+    const int64_t n_rays = m_rays;
+    std::vector<float> origins(3 * n_rays), dirs(3 * n_rays);
+    torch::Tensor target = torch::empty({n_rays, 3}), background = torch::empty({n_rays, 3});
     float* tp = target.data_ptr<float>();
     float* bp = background.data_ptr<float>();
     const Vec3f white = m_train.background;
-    for (int64_t r = 0; r < m_batch; ++r) {
+    for (int64_t r = 0; r < n_rays; ++r) {
       const DatasetFrame& f = m_train.frames[rng.uniform_u32(static_cast<uint32_t>(m_train.frames.size()))];
       const int px = static_cast<int>(rng.uniform_u32(static_cast<uint32_t>(f.intrinsics.width)));
       const int py = static_cast<int>(rng.uniform_u32(static_cast<uint32_t>(f.intrinsics.height)));
@@ -188,9 +196,16 @@ class Nerf final : public Method {
         tp[3 * r + c] = f.rgb.at(px, py, c) + (bg[c] - white[c]) * (1 - a);
       }
     }
-    torch::Tensor color = render_rays(origins, dirs, background, m_composite, &m_last_samples);
-    StepOutput out{m_loss->forward(color, target), {}};
-    out.stats.emplace_back("samples_per_ray", static_cast<double>(m_last_samples) / static_cast<double>(m_batch));
+    int64_t used_rays = 0;
+    torch::Tensor color = render_rays(origins, dirs, background, m_composite, &m_last_samples,
+                                      nullptr, m_sample_budget, &used_rays);
+    StepOutput out{m_loss->forward(color, target.narrow(0, 0, used_rays)), {}};
+    const double per_ray = static_cast<double>(m_last_samples) / static_cast<double>(std::max<int64_t>(1, used_rays));
+    out.stats.emplace_back("rays", static_cast<double>(used_rays));
+    out.stats.emplace_back("samples_per_ray", per_ray);
+    // Next batch: as many rays as the budget holds at this step's samples per ray.
+    m_rays = std::clamp<int64_t>(static_cast<int64_t>(static_cast<double>(m_sample_budget) / std::max(1.0, per_ray)),
+                                 std::min<int64_t>(m_batch, 256), m_max_rays);
     out.stats.emplace_back("occupied_fraction", static_cast<double>(m_grid->occupied_count()) /
                                                     static_cast<double>(m_grid->cell_count()));
     return out;
@@ -278,11 +293,29 @@ class Nerf final : public Method {
   }
 
   /// Marches, evaluates the fields at the samples and composites: [R, 3] colours.
+  /// With a sample budget, only the leading rays whose samples fit are rendered (at least one);
+  /// `used_rays` says how many, and the result has that many rows.
   torch::Tensor render_rays(const std::vector<float>& origins, const std::vector<float>& dirs,
-                            const torch::Tensor& background, const CompositeOptions& co,
-                            int64_t* n_samples = nullptr, CompositeResult* result = nullptr) {
-    const int64_t n_rays = static_cast<int64_t>(origins.size() / 3);
+                            const torch::Tensor& background_in, const CompositeOptions& co,
+                            int64_t* n_samples = nullptr, CompositeResult* result = nullptr,
+                            int64_t sample_budget = 0, int64_t* used_rays = nullptr) {
+    int64_t n_rays = static_cast<int64_t>(origins.size() / 3);
     MarchedSamples s = m_grid->march(origins.data(), dirs.data(), n_rays, m_march);
+    if (sample_budget > 0 && s.size() > sample_budget) {
+      int64_t keep = 1;
+      while (keep < n_rays && s.rays[static_cast<size_t>(2 * keep)] + s.rays[static_cast<size_t>(2 * keep + 1)] <= sample_budget)
+        ++keep;
+      const int64_t n_keep = s.rays[static_cast<size_t>(2 * (keep - 1))] + s.rays[static_cast<size_t>(2 * keep - 1)];
+      s.rays.resize(static_cast<size_t>(2 * keep));
+      s.positions.resize(static_cast<size_t>(3 * n_keep));
+      s.t.resize(static_cast<size_t>(n_keep));
+      s.dt.resize(static_cast<size_t>(n_keep));
+      s.ray_index.resize(static_cast<size_t>(n_keep));
+      n_rays = keep;
+    }
+    if (used_rays) *used_rays = n_rays;
+    const torch::Tensor background =
+        background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
     const int64_t n = s.size();
     if (n_samples) *n_samples = n;
     torch::Tensor x = torch::empty({n, 3}), d = torch::empty({n, 3});
@@ -323,7 +356,10 @@ class Nerf final : public Method {
   std::string m_description;
   Bounds3f m_box;
   bool m_random_background = true;
-  int64_t m_batch = 4096;
+  int64_t m_batch = 4096;        ///< rays of the first batch
+  int64_t m_rays = 4096;         ///< rays of the next batch (adapted to the sample budget)
+  int64_t m_sample_budget = 1 << 18;
+  int64_t m_max_rays = 1 << 16;
   std::shared_ptr<NerfModel> m_model;
   std::shared_ptr<Loss> m_loss;
   std::unique_ptr<OccupancyGrid> m_grid;

@@ -18,7 +18,8 @@ Config smoke_config(const std::vector<std::string>& overrides = {}) {
                        "data.path=" + (testing::source_dir() / "datasets/fixtures/tiny_object").string(),
                        "model.encoding.log2_hashmap_size=14", "model.encoding.n_levels=8",
                        "model.encoding.finest_resolution=128", "occupancy.resolution=32",
-                       "march.steps_per_diagonal=256", "train.batch_size=1024", "threads=2"});
+                       "march.steps_per_diagonal=256", "train.batch_size=1024",
+                       "train.samples_per_batch=32768", "threads=2"});
   cfg.apply_overrides(overrides);
   return cfg;
 }

@@ -212,7 +212,11 @@ class Nerf final : public Method {
   }
 
   void after_step(int64_t step) override {
-    if ((step + 1) % m_update_every != 0) return;
+    if ((step + 1) % m_update_every == 0) update_grid(step);
+  }
+
+  /// One occupancy update from the model's density.
+  void update_grid(int64_t step) {
     torch::NoGradGuard no_grad;
     const Vec3f lo = m_box.min, extent = m_box.diagonal();
     Pcg32 rng(static_cast<uint64_t>(step), 0x0cc);
@@ -233,6 +237,10 @@ class Nerf final : public Method {
   }
 
   EvalOutput evaluate(const fs::path& out_dir) override {
+    // A model loaded from a checkpoint (nrlab eval, a resumed run) comes without the occupancy
+    // grid, which is not a parameter: rebuild it from the model's own density (the first
+    // update looks at every cell) instead of marching through an all-occupied grid.
+    if (m_grid->updates() == 0) update_grid(0);
     const size_t views = m_eval_views > 0 ? std::min<size_t>(m_test.frames.size(), static_cast<size_t>(m_eval_views))
                                           : m_test.frames.size();
     double psnr_sum = 0, ssim_sum = 0;

@@ -161,17 +161,7 @@ class Nerf final : public Method {
   int64_t batch_size() const override { return m_rays; }
 
   std::vector<ParamGroup> parameter_groups() override {
-    ParamGroup grid{"grid", m_model->position_encoding().grid_parameters(), true};
-    ParamGroup net{"network", {}, false};
-    for (const auto& p : m_model->parameters()) {
-      bool in_grid = false;
-      for (const auto& g : grid.params) in_grid |= g.is_same(p);
-      if (!in_grid) net.params.push_back(p);
-    }
-    std::vector<ParamGroup> groups;
-    if (!grid.params.empty()) groups.push_back(std::move(grid));
-    groups.push_back(std::move(net));
-    return groups;
+    return grid_and_network_groups(*m_model, m_model->position_encoding().grid_parameters());
   }
 
   StepOutput train_step(int64_t, Pcg32& rng) override {

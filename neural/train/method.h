@@ -54,6 +54,11 @@ class Method {
   virtual std::string primary_metric() const { return "psnr"; }
 };
 
+/// The usual split of a model's parameters: the hash-grid tables `grid` (sparse updates, no
+/// weight decay; the group is left out when empty) and every other parameter as "network".
+std::vector<ParamGroup> grid_and_network_groups(torch::nn::Module& model,
+                                                const std::vector<torch::Tensor>& grid);
+
 /// Factories take the whole train config (schema `train`) and read their own sections (data,
 /// model, loss, eval); every value is validated before training starts.
 using MethodRegistry = Registry<std::unique_ptr<Method>(const Config& cfg)>;

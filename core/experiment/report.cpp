@@ -750,7 +750,6 @@ std::string sweep_body(const fs::path& dir, const fs::path& tmp, std::vector<std
 
   // Images of every point (its first finished run).
   std::string images;
-  const fs::path reference_dir = dir / "runs" / "reference";
   int shown = 0;
   for (size_t rank = 0; rank < order.size() && shown < 24; ++rank) {
     const Point& p = points[order[rank]];
@@ -796,7 +795,6 @@ std::string sweep_body(const fs::path& dir, const fs::path& tmp, std::vector<std
         body += "<h2>Provenance (first finished run)</h2>\n" + provenance_html(*s);
         break;
       }
-  (void)reference_dir;
   return body;
 }
 

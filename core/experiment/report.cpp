@@ -419,7 +419,7 @@ void run_curve_figures(const std::vector<Json>& lines, const std::string& time_l
     } else if (kind->as_string() == "eval") {
       for (const auto& [k, v] : l.as_object())
         if (v.is_number() && k != "step" && k != "seconds" && k != "wall_seconds" &&
-            k != "spp" && k != "relmse_eps" && std::isfinite(v.as_number())) {
+            k != "spp" && k != "relmse_eps" && k != "views" && std::isfinite(v.as_number())) {
           evals[k].first.push_back(*secs);
           evals[k].second.push_back(v.as_number());
         }

@@ -56,11 +56,11 @@ march:
   min_transmittance: 1.0e-4
 train:
   batch_size: 4096             # rays of the first step; later steps fill samples_per_batch
-  samples_per_batch: 65536
+  samples_per_batch: 65536     # live samples (in front of early termination) per step
   max_steps: 100000
   max_seconds: 600
   log_every: 25
-  eval_every_seconds: 60
+  eval_at_seconds: [60, 120, 300]   # and at the end (600 s): the protocol's times
   checkpoint_every_steps: 2000
   keep_checkpoints: 2
 eval:

@@ -401,11 +401,18 @@ const char* kProtocol =
 
 // --- Run report ----------------------------------------------------------------------------
 
-/// Figures of one run's metrics.jsonl: training loss and every evaluation metric against time.
+/// Keys of metrics.jsonl lines that are bookkeeping, not a metric to plot.
+bool is_bookkeeping(const std::string& k) {
+  return k == "step" || k == "seconds" || k == "wall_seconds" || k == "eval_seconds" || k == "spp" ||
+         k == "relmse_eps" || k == "views" || k == "skipped_steps" || k == "lr";
+}
+
+/// Figures of one run's metrics.jsonl: training loss, throughput (the train lines'
+/// NAME_per_second rates) and every evaluation metric against time.
 void run_curve_figures(const std::vector<Json>& lines, const std::string& time_label, Json& figures) {
   const std::string prefix;
   std::vector<double> t, loss;
-  std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> evals;
+  std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> evals, rates;
   for (const Json& l : lines) {
     const Json* kind = l.find("kind");
     if (!kind || !kind->is_string()) continue;
@@ -416,14 +423,26 @@ void run_curve_figures(const std::vector<Json>& lines, const std::string& time_l
         t.push_back(*secs);
         loss.push_back(*v);
       }
+      for (const auto& [k, v] : l.as_object())
+        if (v.is_number() && k.size() > 11 && k.compare(k.size() - 11, 11, "_per_second") == 0 &&
+            std::isfinite(v.as_number()) && v.as_number() > 0) {
+          rates[k].first.push_back(*secs);
+          rates[k].second.push_back(v.as_number());
+        }
     } else if (kind->as_string() == "eval") {
       for (const auto& [k, v] : l.as_object())
-        if (v.is_number() && k != "step" && k != "seconds" && k != "wall_seconds" &&
-            k != "spp" && k != "relmse_eps" && k != "views" && std::isfinite(v.as_number())) {
+        if (v.is_number() && !is_bookkeeping(k) && std::isfinite(v.as_number())) {
           evals[k].first.push_back(*secs);
           evals[k].second.push_back(v.as_number());
         }
     }
+  }
+  if (!rates.empty()) {
+    Json f = figure(prefix + "throughput_vs_time", "lines", "training throughput against " + time_label,
+                    time_label + " [s]", "per second");
+    f.set("yscale", "log");
+    for (const auto& [k, xy] : rates) f.at("series").push_back(series(k, xy.first, xy.second));
+    figures.at("figures").push_back(f);
   }
   if (!loss.empty()) {
     Json f = figure(prefix + "loss_vs_time", "lines", "training loss against " + time_label,
@@ -453,6 +472,48 @@ std::string metrics_table(const Json& summary) {
   return h + "</table>\n";
 }
 
+/// The evaluations of a training run (its metrics.jsonl eval lines) as a table: accuracy
+/// against training time, with what each evaluation cost.
+std::string evaluations_table(const std::vector<Json>& lines) {
+  std::vector<const Json*> evals;
+  std::vector<std::string> keys;
+  for (const Json& l : lines) {
+    const Json* kind = l.find("kind");
+    if (!kind || !kind->is_string() || kind->as_string() != "eval") continue;
+    evals.push_back(&l);
+    for (const auto& [k, v] : l.as_object())
+      if (v.is_number() && k != "step" && k != "seconds" && k != "wall_seconds" &&
+          std::find(keys.begin(), keys.end(), k) == keys.end())
+        keys.push_back(k);
+  }
+  if (evals.empty()) return "";
+  std::string h = "<table><tr><th>step</th><th>training time [s]</th>";
+  for (const std::string& k : keys) h += format("<th>{}</th>", esc(with_unit(k)));
+  h += "</tr>";
+  for (const Json* l : evals) {
+    auto cell = [&](const std::string& k) {
+      auto v = number_at(*l, k);
+      return v ? num(*v) : std::string("-");
+    };
+    auto step = number_at(*l, "step");
+    h += format("<tr><td>{}</td><td>{}</td>", step ? format("{}", static_cast<int64_t>(*step)) : "-",
+                cell("seconds"));
+    for (const std::string& k : keys) h += format("<td>{}</td>", cell(k));
+    h += "</tr>";
+  }
+  return h + "</table>\n";
+}
+
+/// summary.json's "throughput" (rays, samples and their rates over the whole training).
+std::string throughput_table(const Json& summary) {
+  const Json* t = summary.find("throughput");
+  if (!t || !t->is_object()) return "";
+  std::string h = "<table><tr><th class=l>quantity</th><th>value</th></tr>";
+  for (const auto& [k, v] : t->as_object())
+    if (v.is_number()) h += format("<tr><td class=l>{}</td><td>{}</td></tr>", esc(k), num(v.as_number()));
+  return h + "</table>\n";
+}
+
 std::string run_body(const fs::path& run, const fs::path& tmp, std::vector<std::string>& warnings) {
   const auto summary = read_json(run / "summary.json");
   if (!summary) throw InputError((run / "summary.json").string(), "unreadable summary.json");
@@ -470,11 +531,15 @@ std::string run_body(const fs::path& run, const fs::path& tmp, std::vector<std::
     for (const char* key : {"integrator", "sampler"})
       if (const Json* v = r->find(key)) body += format("<p><b>{}</b>: {}</p>\n", key, esc(v->as_string()));
   body += "<h2>Metrics</h2>\n" + metrics_table(s) + kProtocol;
+  const std::vector<Json> lines = read_jsonl(run / "metrics.jsonl");
+  if (const std::string evals = evaluations_table(lines); !evals.empty() && command == "train")
+    body += "<h2>Evaluations during training</h2>\n" + evals;
+  if (const std::string tp = throughput_table(s); !tp.empty())
+    body += "<h2>Training throughput</h2>\n<p>Totals over the training time and overall rates.</p>\n" + tp;
 
   Json figures = Json::object();
   figures.set("figures", Json::array());
-  run_curve_figures(read_jsonl(run / "metrics.jsonl"),
-                    command == "render" ? "render time" : "training time", figures);
+  run_curve_figures(lines, command == "render" ? "render time" : "training time", figures);
   const bool drawn = draw_figures(figures, tmp / "figures", warnings);
   if (!figures.at("figures").as_array().empty()) {
     body += "<h2>Metrics against time</h2>\n<div class=figs>\n";

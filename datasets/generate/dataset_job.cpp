@@ -132,7 +132,6 @@ Json matrix_json(const Matrix4& m) {
 
 DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const std::string& name_in) {
   Stopwatch wall;
-  reset_stats();
   DatasetOptions o;
   RenderSetup setup = read_render_setup(cfg, name_in, [&] { o = read_dataset(cfg, name_in); });
   const Vec2i res = setup.resolution;
@@ -153,6 +152,9 @@ DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const s
       throw InputError(dir.string(), "holds another dataset (a different config); choose another --out");
   }
 
+  // Rendering: this job's timers and counters start here (a cached dataset, found by a training
+  // run, leaves the caller's alone).
+  reset_stats();
   // Assemble under a temporary name; rename when complete.
   const fs::path tmp = dir.parent_path() / format(".{}.tmp-{}", dir.filename().string(), getpid());
   std::error_code ec;

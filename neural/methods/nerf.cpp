@@ -8,10 +8,14 @@
 // protocol of docs/evaluation.md (PSNR and SSIM of sRGB images over the dataset's background).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/base/error.h"
 #include "core/base/format.h"
+#include "core/base/fs.h"
+#include "core/base/json.h"
 #include "core/base/log.h"
+#include "core/base/stats.h"
 #include "core/image/error_map.h"
 #include "core/image/image_io.h"
 #include "core/image/metrics.h"
@@ -186,15 +190,18 @@ class Nerf final : public Method {
         tp[3 * r + c] = f.rgb.at(px, py, c) + (bg[c] - white[c]) * (1 - a);
       }
     }
-    int64_t used_rays = 0;
-    torch::Tensor color = render_rays(origins, dirs, background, m_composite, &m_last_samples,
-                                      nullptr, m_sample_budget, &used_rays);
-    StepOutput out{m_loss->forward(color, target.narrow(0, 0, used_rays)), {}};
-    const double per_ray = static_cast<double>(m_last_samples) / static_cast<double>(std::max<int64_t>(1, used_rays));
-    out.stats.emplace_back("rays", static_cast<double>(used_rays));
-    out.stats.emplace_back("samples_per_ray", per_ray);
-    // Next batch: as many rays as the budget holds at this step's samples per ray.
-    m_rays = std::clamp<int64_t>(static_cast<int64_t>(static_cast<double>(m_sample_budget) / std::max(1.0, per_ray)),
+    RenderStats rs;
+    torch::Tensor color = render_rays(origins, dirs, background, m_composite, &rs, nullptr, m_sample_budget);
+    StepOutput out{m_loss->forward(color, target.narrow(0, 0, rs.rays)), {}, {}};
+    const double rays = static_cast<double>(std::max<int64_t>(1, rs.rays));
+    out.counts.emplace_back("rays", static_cast<double>(rs.rays));
+    out.counts.emplace_back("samples", static_cast<double>(rs.samples));
+    out.counts.emplace_back("live_samples", static_cast<double>(rs.live_samples));
+    out.stats.emplace_back("samples_per_ray", static_cast<double>(rs.samples) / rays);
+    out.stats.emplace_back("live_samples_per_ray", static_cast<double>(rs.live_samples) / rays);
+    // Next batch: as many rays as the budget holds at this step's live samples per ray.
+    m_rays = std::clamp<int64_t>(static_cast<int64_t>(static_cast<double>(m_sample_budget) * rays /
+                                                      std::max<double>(1.0, static_cast<double>(rs.live_samples))),
                                  std::min<int64_t>(m_batch, 256), m_max_rays);
     out.stats.emplace_back("occupied_fraction", static_cast<double>(m_grid->occupied_count()) /
                                                     static_cast<double>(m_grid->cell_count()));
@@ -207,6 +214,7 @@ class Nerf final : public Method {
 
   /// One occupancy update from the model's density.
   void update_grid(int64_t step) {
+    ScopedTimer timer("occupancy_update");
     torch::NoGradGuard no_grad;
     const Vec3f lo = m_box.min, extent = m_box.diagonal();
     Pcg32 rng(static_cast<uint64_t>(step), 0x0cc);
@@ -227,53 +235,91 @@ class Nerf final : public Method {
   }
 
   EvalOutput evaluate(const fs::path& out_dir) override {
-    // A model loaded from a checkpoint (nrlab eval, a resumed run) comes without the occupancy
-    // grid, which is not a parameter: rebuild it from the model's own density (the first
-    // update looks at every cell) instead of marching through an all-occupied grid.
+    // A model loaded from a checkpoint without the occupancy grid (written before grids were
+    // checkpointed) rebuilds it from the model's own density (the first update looks at every
+    // cell) instead of marching through an all-occupied grid.
     if (m_grid->updates() == 0) update_grid(0);
     const size_t views = m_eval_views > 0 ? std::min<size_t>(m_test.frames.size(), static_cast<size_t>(m_eval_views))
                                           : m_test.frames.size();
-    double psnr_sum = 0, ssim_sum = 0;
+    double psnr_sum = 0, ssim_sum = 0, render_seconds = 0;
     EvalOutput out;
+    Json per_view = Json::array();
+    if (!out_dir.empty()) fs::create_directories(out_dir / "views");
     for (size_t v = 0; v < views; ++v) {
       const DatasetFrame& f = m_test.frames[v];
-      const int w = f.intrinsics.width, h = f.intrinsics.height;
-      Image pred(w, h, 3), depth(w, h, 1);
-      const int64_t n = static_cast<int64_t>(w) * h;
-      for (int64_t start = 0; start < n; start += m_eval_chunk) {
-        const int64_t count = std::min(m_eval_chunk, n - start);
-        std::vector<float> origins(3 * count), dirs(3 * count);
-        for (int64_t i = 0; i < count; ++i) {
-          const int64_t p = start + i;
-          ray_through(f, static_cast<float>(p % w) + 0.5f, static_cast<float>(p / w) + 0.5f,
-                      &origins[3 * i], &dirs[3 * i]);
-        }
-        torch::Tensor bg = torch::tensor({m_test.background.x, m_test.background.y, m_test.background.z});
-        CompositeResult r;
-        torch::Tensor color = render_rays(origins, dirs, bg, m_composite, nullptr, &r);
-        color = color.clamp(0, 1).contiguous();
-        std::memcpy(pred.data() + 3 * start, color.data_ptr<float>(), static_cast<size_t>(count) * 3 * sizeof(float));
-        torch::Tensor d = r.depth.contiguous();
-        std::memcpy(depth.data() + start, d.data_ptr<float>(), static_cast<size_t>(count) * sizeof(float));
-      }
+      Stopwatch render_time;
+      const RenderedView r = render_view(f);
+      const double seconds = render_time.seconds();
+      render_seconds += seconds;
       // The protocol: sRGB display values in [0, 1] over the dataset's background.
-      psnr_sum += psnr(pred, f.rgb, 1.0);
-      ssim_sum += f.rgb.width() >= 11 && f.rgb.height() >= 11 ? ssim(pred, f.rgb) : 0.0;
-      if (v == 0 && !out_dir.empty()) {
-        WriteOptions raw;
-        raw.ldr_encoding = LdrEncoding::Raw;
-        write_image(out_dir / "reconstruction.png", pred, raw);
+      const double p = psnr(r.color, f.rgb, 1.0);
+      const double q = f.rgb.width() >= 11 && f.rgb.height() >= 11 ? ssim(r.color, f.rgb) : 0.0;
+      psnr_sum += p;
+      ssim_sum += q;
+      const std::string name = f.image_path.stem().string();
+      Json line = Json::object();
+      line.set("view", static_cast<int64_t>(v));
+      line.set("image", f.image_path.filename().string());
+      line.set("psnr", p);
+      line.set("ssim", q);
+      line.set("seconds", seconds);
+      per_view.push_back(line);
+      if (out_dir.empty()) continue;
+      // Every view: the prediction, its error map, its depth (linear EXR, and a picture).
+      WriteOptions raw;
+      raw.ldr_encoding = LdrEncoding::Raw;
+      const fs::path dir = out_dir / "views";
+      write_image(dir / (name + ".png"), r.color, raw);
+      write_image(dir / (name + "_error.png"), nrlab::error_map(r.color, f.rgb).image);
+      write_image(dir / (name + "_depth.exr"), r.depth);
+      write_image(dir / (name + "_depth.png"), depth_picture(r.depth, r.opacity));
+      if (v == 0) {
+        write_image(out_dir / "reconstruction.png", r.color, raw);
         write_image(out_dir / "reference.png", f.rgb, raw);
-        write_image(out_dir / "error_map.png", nrlab::error_map(pred, f.rgb).image);
-        write_image(out_dir / "depth.exr", depth);
+        write_image(out_dir / "error_map.png", nrlab::error_map(r.color, f.rgb).image);
+        write_image(out_dir / "depth.exr", r.depth);
         out.files = {{"reconstruction", "reconstruction.png"}, {"reference", "reference.png"},
                      {"error_map", "error_map.png"}, {"depth", "depth.exr"}};
       }
     }
-    out.metrics.emplace_back("psnr", psnr_sum / static_cast<double>(views));
-    out.metrics.emplace_back("ssim", ssim_sum / static_cast<double>(views));
-    out.metrics.emplace_back("views", static_cast<double>(views));
+    if (!out_dir.empty()) {
+      Json views_json = Json::object();
+      views_json.set("split", m_test.split);
+      Json bg = Json::array();
+      for (int c = 0; c < 3; ++c) bg.push_back(static_cast<double>(m_test.background[c]));
+      views_json.set("background", bg);
+      views_json.set("views", per_view);
+      write_file_atomic(out_dir / "views" / "views.json", views_json.dump(2) + "\n");
+      out.files.emplace_back("views", "views/views.json");
+    }
+    const double n = static_cast<double>(views);
+    out.metrics.emplace_back("psnr", psnr_sum / n);
+    out.metrics.emplace_back("ssim", ssim_sum / n);
+    out.metrics.emplace_back("views", n);
+    out.metrics.emplace_back("seconds_per_view", render_seconds / n);
     return out;
+  }
+
+  std::vector<std::pair<std::string, torch::Tensor>> checkpoint_state() override {
+    const std::vector<float>& d = m_grid->densities();
+    return {{"occupancy_density", torch::from_blob(const_cast<float*>(d.data()), {static_cast<int64_t>(d.size())}).clone()},
+            {"occupancy_updates", torch::tensor({static_cast<int64_t>(m_grid->updates())}, torch::kInt64)}};
+  }
+
+  void load_checkpoint_state(const std::vector<std::pair<std::string, torch::Tensor>>& state,
+                             const std::string& file) override {
+    torch::Tensor density, updates;
+    for (const auto& [k, t] : state) {
+      if (k == "occupancy_density") density = t;
+      if (k == "occupancy_updates") updates = t;
+    }
+    if (!density.defined() || !updates.defined()) return;  // an older checkpoint: rebuilt on use
+    density = density.to(torch::kFloat32).contiguous();
+    if (density.dim() != 1 || density.numel() != m_grid->cell_count())
+      throw InputError(file, format("its occupancy grid has {} cells but this config's has {}"
+                                    " (occupancy.resolution changed?)", density.numel(), m_grid->cell_count()));
+    const float* p = density.data_ptr<float>();
+    m_grid->set_state(std::vector<float>(p, p + density.numel()), static_cast<int>(updates.item<int64_t>()));
   }
 
  private:
@@ -290,33 +336,97 @@ class Nerf final : public Method {
     }
   }
 
-  /// Marches, evaluates the fields at the samples and composites: [R, 3] colours.
-  /// With a sample budget, only the leading rays whose samples fit are rendered (at least one);
-  /// `used_rays` says how many, and the result has that many rows.
+  struct RenderedView {
+    Image color;    ///< sRGB display values over the background, clamped to [0, 1]
+    Image depth;    ///< distance along the ray to the expected surface (0 where nothing is hit)
+    Image opacity;  ///< accumulated opacity
+  };
+
+  /// Renders a whole view through pixel centres, m_eval_chunk rays at a time.
+  RenderedView render_view(const DatasetFrame& f) {
+    const int w = f.intrinsics.width, h = f.intrinsics.height;
+    RenderedView out{Image(w, h, 3), Image(w, h, 1), Image(w, h, 1)};
+    const int64_t n = static_cast<int64_t>(w) * h;
+    const torch::Tensor bg = torch::tensor({m_test.background.x, m_test.background.y, m_test.background.z});
+    for (int64_t start = 0; start < n; start += m_eval_chunk) {
+      const int64_t count = std::min(m_eval_chunk, n - start);
+      std::vector<float> origins(3 * count), dirs(3 * count);
+      for (int64_t i = 0; i < count; ++i) {
+        const int64_t p = start + i;
+        ray_through(f, static_cast<float>(p % w) + 0.5f, static_cast<float>(p / w) + 0.5f,
+                    &origins[3 * i], &dirs[3 * i]);
+      }
+      CompositeResult r;
+      torch::Tensor color = render_rays(origins, dirs, bg, m_composite, nullptr, &r).clamp(0, 1).contiguous();
+      std::memcpy(out.color.data() + 3 * start, color.data_ptr<float>(), static_cast<size_t>(count) * 3 * sizeof(float));
+      torch::Tensor a = r.opacity.contiguous();
+      torch::Tensor d = torch::where(a > 1e-3f, r.depth / a.clamp_min(1e-3f), torch::zeros_like(a)).contiguous();
+      std::memcpy(out.depth.data() + start, d.data_ptr<float>(), static_cast<size_t>(count) * sizeof(float));
+      std::memcpy(out.opacity.data() + start, a.data_ptr<float>(), static_cast<size_t>(count) * sizeof(float));
+    }
+    return out;
+  }
+
+  /// Depth as a picture: magma from the nearest (bright) to the farthest (dark) surface seen,
+  /// faded by the opacity (empty pixels black).
+  static Image depth_picture(const Image& depth, const Image& opacity) {
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    for (size_t i = 0; i < depth.pixel_count(); ++i)
+      if (opacity.data()[i] > 0.5f) {
+        lo = std::min(lo, depth.data()[i]);
+        hi = std::max(hi, depth.data()[i]);
+      }
+    Image pic(depth.width(), depth.height(), 3);
+    for (size_t i = 0; i < depth.pixel_count(); ++i) {
+      const float t = hi > lo ? (depth.data()[i] - lo) / (hi - lo) : 0.f;
+      const Rgb c = color_map_linear(ColorMap::Magma, 1.f - t);
+      const float a = std::clamp(opacity.data()[i], 0.f, 1.f);
+      for (int ch = 0; ch < 3; ++ch) pic.data()[3 * i + ch] = c[ch] * a;
+    }
+    return pic;
+  }
+
+  /// What one render_rays() call did.
+  struct RenderStats {
+    int64_t rays = 0;          ///< rays rendered (the result's rows)
+    int64_t samples = 0;       ///< marched samples of those rays (density evaluated)
+    int64_t live_samples = 0;  ///< samples in front of each ray's termination point
+  };
+
+  /// Keeps the leading rays whose `counts` fit in `budget` (at least one); returns how many.
+  static int64_t leading_rays_within(const std::vector<int64_t>& counts, int64_t budget) {
+    int64_t keep = 0, total = 0;
+    while (keep < static_cast<int64_t>(counts.size()) &&
+           (keep == 0 || total + counts[static_cast<size_t>(keep)] <= budget))
+      total += counts[static_cast<size_t>(keep++)];
+    return keep;
+  }
+
+  /// Marches, evaluates the fields and composites: [R, 3] colours.
+  ///
+  /// Work goes only where it counts. The density is first evaluated without gradients at every
+  /// marched sample, which says where each ray's transmittance falls below the termination
+  /// threshold; samples behind that point change neither the image nor any gradient, so only
+  /// the ones in front ("live") get a colour and, in training, the gradient pass (instant-ngp
+  /// compacts its batches the same way). Gradient-free passes run in blocks of kBlock samples.
+  /// With a sample budget (training), the leading rays whose live samples fit in it are kept
+  /// (at least one; marched samples are capped at 4x the budget first): the result has
+  /// stats->rays rows.
   torch::Tensor render_rays(const std::vector<float>& origins, const std::vector<float>& dirs,
                             const torch::Tensor& background_in, const CompositeOptions& co,
-                            int64_t* n_samples = nullptr, CompositeResult* result = nullptr,
-                            int64_t sample_budget = 0, int64_t* used_rays = nullptr) {
+                            RenderStats* stats = nullptr, CompositeResult* result = nullptr,
+                            int64_t sample_budget = 0) {
+    constexpr int64_t kBlock = 1 << 16;
+    const bool training = torch::GradMode::is_enabled();
     int64_t n_rays = static_cast<int64_t>(origins.size() / 3);
     MarchedSamples s = m_grid->march(origins.data(), dirs.data(), n_rays, m_march);
-    if (sample_budget > 0 && s.size() > sample_budget) {
-      int64_t keep = 1;
-      while (keep < n_rays && s.rays[static_cast<size_t>(2 * keep)] + s.rays[static_cast<size_t>(2 * keep + 1)] <= sample_budget)
-        ++keep;
-      const int64_t n_keep = s.rays[static_cast<size_t>(2 * (keep - 1))] + s.rays[static_cast<size_t>(2 * keep - 1)];
-      s.rays.resize(static_cast<size_t>(2 * keep));
-      s.positions.resize(static_cast<size_t>(3 * n_keep));
-      s.t.resize(static_cast<size_t>(n_keep));
-      s.dt.resize(static_cast<size_t>(n_keep));
-      s.ray_index.resize(static_cast<size_t>(n_keep));
-      n_rays = keep;
-    }
-    if (used_rays) *used_rays = n_rays;
-    const torch::Tensor background =
-        background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
-    const int64_t n = s.size();
-    if (n_samples) *n_samples = n;
-    torch::Tensor x = torch::empty({n, 3}), d = torch::empty({n, 3});
+    std::vector<int64_t> counts(static_cast<size_t>(n_rays));
+    for (int64_t r = 0; r < n_rays; ++r) counts[static_cast<size_t>(r)] = s.rays[static_cast<size_t>(2 * r + 1)];
+    if (sample_budget > 0) n_rays = leading_rays_within(counts, 4 * sample_budget);
+    const int64_t n = n_rays > 0 ? s.rays[static_cast<size_t>(2 * n_rays - 2)] + s.rays[static_cast<size_t>(2 * n_rays - 1)] : 0;
+
+    // Every marched sample of the kept rays: box coordinates, directions, t, dt.
+    torch::Tensor x = torch::empty({n, 3}), d = torch::empty({n, 3}), t = torch::empty({n}), dt = torch::empty({n});
     float* xp = x.data_ptr<float>();
     float* dp = d.data_ptr<float>();
     const Vec3f lo = m_box.min, extent = m_box.diagonal();
@@ -327,25 +437,73 @@ class Nerf final : public Method {
         dp[3 * i + a] = dirs[static_cast<size_t>(3 * r + a)];
       }
     }
-    auto from_vector = [](const std::vector<float>& v) {
-      return torch::from_blob(const_cast<float*>(v.data()), {static_cast<int64_t>(v.size())}).clone();
-    };
-    torch::Tensor t = from_vector(s.t), dt = from_vector(s.dt);
+    std::memcpy(t.data_ptr<float>(), s.t.data(), static_cast<size_t>(n) * sizeof(float));
+    std::memcpy(dt.data_ptr<float>(), s.dt.data(), static_cast<size_t>(n) * sizeof(float));
     torch::Tensor rays = torch::from_blob(s.rays.data(), {n_rays, 2}, torch::kInt64).clone();
+
+    // 1. Densities (and, when evaluating, the geometry features) everywhere, no gradient.
+    torch::Tensor sigma_all = torch::empty({n}), geometry_all;
+    if (!training) geometry_all = torch::empty({n, 16});
+    torch::Tensor used;
+    {
+      torch::NoGradGuard no_grad;
+      for (int64_t b = 0; b < n; b += kBlock) {
+        const int64_t c = std::min(kBlock, n - b);
+        auto [sigma, geometry] = m_model->density(x.narrow(0, b, c));
+        sigma_all.narrow(0, b, c).copy_(sigma);
+        if (!training) geometry_all.narrow(0, b, c).copy_(geometry);
+      }
+      // 2. Where each ray terminates (colours do not change the transmittance).
+      const torch::Tensor bg = background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
+      used = composite(sigma_all, torch::zeros({n, 3}), t, dt, rays, bg, co).samples_used.contiguous();
+    }
+
+    // 3. The live samples: the front `used` samples of each ray, within the budget.
+    const int64_t* up = used.data_ptr<int64_t>();
+    std::vector<int64_t> live_counts(up, up + n_rays);
+    if (sample_budget > 0) n_rays = leading_rays_within(live_counts, sample_budget);
+    int64_t n_live = 0, n_marched = 0;
+    for (int64_t r = 0; r < n_rays; ++r) {
+      n_live += live_counts[static_cast<size_t>(r)];
+      n_marched += counts[static_cast<size_t>(r)];
+    }
+    torch::Tensor index = torch::empty({n_live}, torch::kInt64), live_rays = torch::empty({n_rays, 2}, torch::kInt64);
+    int64_t* ip = index.data_ptr<int64_t>();
+    int64_t* lr = live_rays.data_ptr<int64_t>();
+    for (int64_t r = 0, k = 0; r < n_rays; ++r) {
+      const int64_t first = s.rays[static_cast<size_t>(2 * r)], count = live_counts[static_cast<size_t>(r)];
+      lr[2 * r] = k;
+      lr[2 * r + 1] = count;
+      for (int64_t j = 0; j < count; ++j) ip[k++] = first + j;
+    }
+    if (stats) *stats = {n_rays, n_marched, n_live};
+    const torch::Tensor background = background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
+    const torch::Tensor t_live = t.index_select(0, index), dt_live = dt.index_select(0, index);
+
+    // 4. The fields at the live samples: with gradients in training, from step 1 otherwise.
     torch::Tensor sigma, rgb;
-    if (n > 0) {
-      auto [density, geometry] = m_model->density(x);
-      sigma = density;
-      rgb = m_model->color(geometry, d);
-    } else {
+    if (n_live == 0) {
       // No sample anywhere: every ray shows its background. Keep the graph connected so the
       // loss still has a (zero) gradient for every parameter.
       torch::Tensor zero = torch::zeros({});
-      for (const auto& p : m_model->parameters()) zero = zero + p.sum() * 0;
+      if (training)
+        for (const auto& p : m_model->parameters()) zero = zero + p.sum() * 0;
       sigma = torch::zeros({0}) + zero;
       rgb = torch::zeros({0, 3}) + zero;
+    } else if (training) {
+      auto [density, geometry] = m_model->density(x.index_select(0, index));
+      sigma = density;
+      rgb = m_model->color(geometry, d.index_select(0, index));
+    } else {
+      sigma = sigma_all.index_select(0, index);
+      const torch::Tensor geometry = geometry_all.index_select(0, index), d_live = d.index_select(0, index);
+      rgb = torch::empty({n_live, 3});
+      for (int64_t b = 0; b < n_live; b += kBlock) {
+        const int64_t c = std::min(kBlock, n_live - b);
+        rgb.narrow(0, b, c).copy_(m_model->color(geometry.narrow(0, b, c), d_live.narrow(0, b, c)));
+      }
     }
-    CompositeResult r = composite(sigma, rgb, t, dt, rays, background, co);
+    CompositeResult r = composite(sigma, rgb, t_live, dt_live, live_rays, background, co);
     if (result) *result = r;
     return r.color;
   }
@@ -366,7 +524,6 @@ class Nerf final : public Method {
   int m_update_every = 16;
   int m_eval_views = 0;
   int64_t m_eval_chunk = 1 << 14;
-  int64_t m_last_samples = 0;
 };
 
 }  // namespace

@@ -78,6 +78,17 @@ void OccupancyGrid::update(const DensityFn& density, Pcg32& rng) {
   rebuild_bitfield();
 }
 
+void OccupancyGrid::set_state(const std::vector<float>& densities, int updates) {
+  if (densities.size() != m_density.size())
+    throw Error(format("occupancy grid state has {} cells, this grid {}", densities.size(),
+                       m_density.size()));
+  if (updates < 0) throw Error("occupancy grid state has a negative update count");
+  for (size_t i = 0; i < densities.size(); ++i)
+    m_density[i] = std::isfinite(densities[i]) && densities[i] > 0 ? densities[i] : 0.f;
+  m_updates = updates;
+  rebuild_bitfield();
+}
+
 void OccupancyGrid::rebuild_bitfield() {
   std::fill(m_bits.begin(), m_bits.end(), 0);
   // instant-ngp's rule: the threshold is at most the mean density, so a field that is faint

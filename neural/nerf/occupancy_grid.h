@@ -62,6 +62,10 @@ class OccupancyGrid {
   int64_t cell_count() const { return static_cast<int64_t>(m_density.size()); }
   float density(int x, int y, int z) const { return m_density[index(x, y, z)]; }
   int updates() const { return m_updates; }
+  /// The EMA densities in cell index order (x fastest), for checkpoints.
+  const std::vector<float>& densities() const { return m_density; }
+  /// Restores densities() and the update count (a checkpoint); throws Error on a size mismatch.
+  void set_state(const std::vector<float>& densities, int updates);
   const OccupancyGridOptions& options() const { return m_options; }
 
   /// Marches `n` rays (origins and unit directions interleaved xyz) through occupied cells.

@@ -23,7 +23,11 @@ using Scalars = std::vector<std::pair<std::string, double>>;
 
 struct StepOutput {
   torch::Tensor loss;  ///< scalar float32, differentiable with respect to the parameters
-  Scalars stats;       ///< extra per-step values for metrics.jsonl (e.g. "samples_per_ray")
+  /// Per-step values, averaged over each logging window in metrics.jsonl ("samples_per_ray").
+  Scalars stats;
+  /// Quantities processed by the step ("rays", "samples"): logged as rates, NAME_per_second
+  /// over each logging window, and as totals and overall rates in summary.json.
+  Scalars counts;
 };
 
 struct EvalOutput {
@@ -50,6 +54,13 @@ class Method {
   /// Evaluates on held-out data. With a non-empty `out_dir`, also writes images (reconstruction,
   /// error maps) there and lists them. Called under torch::NoGradGuard.
   virtual EvalOutput evaluate(const std::filesystem::path& out_dir) = 0;
+  /// State outside the model's parameters and buffers that a checkpoint keeps (NeRF's
+  /// occupancy grid), as named tensors; saved as "method.NAME".
+  virtual std::vector<std::pair<std::string, torch::Tensor>> checkpoint_state() { return {}; }
+  /// Restores checkpoint_state() from the entries the checkpoint has (an older checkpoint may
+  /// lack some; the method then rebuilds what it can). `file` names the checkpoint in errors.
+  virtual void load_checkpoint_state(const std::vector<std::pair<std::string, torch::Tensor>>& /*state*/,
+                                     const std::string& /*file*/) {}
   /// The metric that summarizes accuracy in progress lines ("psnr").
   virtual std::string primary_metric() const { return "psnr"; }
 };

@@ -72,6 +72,9 @@ Json summary_for(Trainer& t, const EvalOutput& e, double wall, const std::string
     }
   s.set("parameters", values);
   s.set("parameter_bytes", bytes);
+  // What training processed (rays, samples) and how fast, when the method counts it.
+  const Scalars throughput = t.throughput();
+  if (!throughput.empty()) s.set("throughput", scalars_json(throughput));
   s.set("metrics", scalars_json(e.metrics));
   return s;
 }
@@ -164,16 +167,18 @@ TrainJobResult resume_train_job(const fs::path& run_dir, const std::vector<std::
 }
 
 TrainJobResult run_eval_job(const fs::path& run_dir, const fs::path& checkpoint_in,
-                            const fs::path& out_in) {
+                            const fs::path& out_in, const std::vector<std::string>& overrides) {
   Stopwatch wall;
   reset_stats();
   Config cfg = load_run_config(run_dir);
+  cfg.apply_overrides(overrides);
   Setup s = prepare(cfg, "eval");
   const fs::path ckpt = checkpoint_in.empty() ? Trainer::latest_checkpoint(run_dir) : checkpoint_in;
   if (ckpt.empty()) throw InputError(run_dir.string(), "has no checkpoint (checkpoints/step_*.pt)");
   s.trainer->load_checkpoint(ckpt, /*model_only=*/true);
   const fs::path out = out_in.empty() ? run_dir / "eval" : out_in;
   RunDir run = RunDir::create("eval", "eval", out);
+  run.write_config(cfg);
   EvalOutput e;
   {
     ScopedTimer t("evaluate");

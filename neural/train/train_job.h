@@ -31,9 +31,11 @@ TrainJobResult resume_train_job(const std::filesystem::path& run_dir,
                                 const std::vector<std::string>& overrides);
 
 /// Re-evaluates a run: loads `checkpoint` (default: the newest) and writes the method's
-/// evaluation outputs and eval.json into `out` (default: RUN_DIR/eval).
+/// evaluation outputs, eval.json and the config used (the run's config.yaml with `overrides`,
+/// e.g. eval.max_views=0) into `out` (default: RUN_DIR/eval).
 TrainJobResult run_eval_job(const std::filesystem::path& run_dir,
                             const std::filesystem::path& checkpoint,
-                            const std::filesystem::path& out);
+                            const std::filesystem::path& out,
+                            const std::vector<std::string>& overrides = {});
 
 }  // namespace nrlab::neural

@@ -1,5 +1,6 @@
 #include "neural/train/trainer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -25,6 +26,10 @@ TrainOptions TrainOptions::from_config(const Config& cfg) {
   if (o.eval_every_steps < 0) cfg.fail("eval_every_steps", "must be >= 0 (0 = off)");
   o.eval_every_seconds = cfg.get<double>("eval_every_seconds", o.eval_every_seconds);
   if (!(o.eval_every_seconds >= 0)) cfg.fail("eval_every_seconds", "must be >= 0 (0 = off)");
+  o.eval_at_seconds = cfg.get<std::vector<double>>("eval_at_seconds", o.eval_at_seconds);
+  for (double t : o.eval_at_seconds)
+    if (!(t > 0)) cfg.fail("eval_at_seconds", "every entry must be > 0 (seconds of training)");
+  std::sort(o.eval_at_seconds.begin(), o.eval_at_seconds.end());
   o.checkpoint_every_steps = cfg.get<int64_t>("checkpoint_every_steps", o.checkpoint_every_steps);
   if (o.checkpoint_every_steps < 0) cfg.fail("checkpoint_every_steps", "must be >= 0");
   o.keep_checkpoints = cfg.get<int>("keep_checkpoints", o.keep_checkpoints);
@@ -33,6 +38,47 @@ TrainOptions TrainOptions::from_config(const Config& cfg) {
   if (o.max_consecutive_nan < 1) cfg.fail("max_consecutive_nan", "must be >= 1");
   o.progress = cfg.get<bool>("progress", o.progress);
   return o;
+}
+
+namespace {
+void accumulate(Scalars& sums, const Scalars& values) {
+  for (const auto& [k, v] : values) {
+    auto it = std::find_if(sums.begin(), sums.end(), [&](const auto& e) { return e.first == k; });
+    if (it == sums.end())
+      sums.emplace_back(k, v);
+    else
+      it->second += v;
+  }
+}
+}  // namespace
+
+void StepTally::add(const StepOutput& out, double s) {
+  accumulate(stat_sums, out.stats);
+  accumulate(count_sums, out.counts);
+  accumulate(count_totals, out.counts);
+  ++steps;
+  seconds += s;
+  total_seconds += s;
+}
+
+Scalars StepTally::take_window() {
+  Scalars out;
+  for (const auto& [k, v] : stat_sums) out.emplace_back(k, v / static_cast<double>(std::max<int64_t>(1, steps)));
+  for (const auto& [k, v] : count_sums) out.emplace_back(k + "_per_second", v / std::max(1e-9, seconds));
+  stat_sums.clear();
+  count_sums.clear();
+  steps = 0;
+  seconds = 0;
+  return out;
+}
+
+Scalars StepTally::totals() const {
+  Scalars out;
+  for (const auto& [k, v] : count_totals) {
+    out.emplace_back(k, v);
+    out.emplace_back(k + "_per_second", v / std::max(1e-9, total_seconds));
+  }
+  return out;
 }
 
 Trainer::Trainer(const Config& cfg, std::unique_ptr<Method> method, uint64_t seed)
@@ -55,6 +101,8 @@ bool Trainer::step() {
   Pcg32 rng(m_seed, static_cast<uint64_t>(step));
   m_optimizer->zero_grad();
   StepOutput out = m_method->train_step(step, rng);
+  m_last_output.stats = out.stats;
+  m_last_output.counts = out.counts;
   const double loss = out.loss.item<double>();
   bool ok = std::isfinite(loss);
   if (ok) {
@@ -95,12 +143,13 @@ void Trainer::write_metrics_line(const Json& line) {
 
 namespace {
 
-Json eval_line(const EvalOutput& e, const TrainState& s, double wall) {
+Json eval_line(const EvalOutput& e, const TrainState& s, double wall, double eval_seconds) {
   Json line = Json::object();
   line.set("kind", "eval");
   line.set("step", s.step);
   line.set("seconds", s.seconds);
   line.set("wall_seconds", wall);
+  line.set("eval_seconds", eval_seconds);
   for (const auto& [k, v] : e.metrics) line.set(k, v);
   return line;
 }
@@ -124,6 +173,10 @@ EvalOutput Trainer::train(const fs::path& run_dir) {
   ProgressBar bar("train", o.max_steps, "steps",
                   o.progress ? ProgressBar::Mode::Auto : ProgressBar::Mode::Silent);
   bar.update(first);
+  // The first scheduled time not reached yet (a resumed run skips the ones behind it).
+  size_t next_eval_at = 0;
+  while (next_eval_at < o.eval_at_seconds.size() && o.eval_at_seconds[next_eval_at] <= m_state.seconds)
+    ++next_eval_at;
   double next_eval_seconds =
       o.eval_every_seconds > 0
           ? (std::floor(m_state.seconds / o.eval_every_seconds) + 1) * o.eval_every_seconds
@@ -132,7 +185,9 @@ EvalOutput Trainer::train(const fs::path& run_dir) {
   while (m_state.step < o.max_steps && (o.max_seconds <= 0 || m_state.seconds < o.max_seconds)) {
     Stopwatch step_time;
     step();
-    m_state.seconds += step_time.seconds();
+    const double dt = step_time.seconds();
+    m_state.seconds += dt;
+    m_tally.add(m_last_output, dt);
     bar.update(1);
     const int64_t s = m_state.step;
     if (s % o.log_every == 0 || s == o.max_steps) {
@@ -143,21 +198,32 @@ EvalOutput Trainer::train(const fs::path& run_dir) {
       line.set("wall_seconds", wall.seconds());
       line.set("loss", m_state.last_loss);
       line.set("lr", m_optimizer->base_lr() * m_schedule.factor(s - 1));
-      line.set("samples_per_second",
-               static_cast<double>(m_method->batch_size()) * static_cast<double>(s - first) /
-                   std::max(1e-9, m_state.seconds - first_seconds));
+      const Scalars window = m_tally.take_window();
+      // Methods that count their samples (NeRF: rays and samples along them) log those rates;
+      // for the others a sample is an element of the batch.
+      if (std::none_of(window.begin(), window.end(),
+                       [](const auto& e) { return e.first == "samples_per_second"; }))
+        line.set("samples_per_second",
+                 static_cast<double>(m_method->batch_size()) * static_cast<double>(s - first) /
+                     std::max(1e-9, m_state.seconds - first_seconds));
+      for (const auto& [k, v] : window) line.set(k, v);
       line.set("skipped_steps", m_state.skipped_steps);
       write_metrics_line(line);
       bar.set_postfix(format("loss {:.4g}{}{}", m_state.last_loss, last_metric.empty() ? "" : ", ",
                              last_metric));
     }
     const bool eval_by_steps = o.eval_every_steps > 0 && s % o.eval_every_steps == 0;
-    const bool eval_by_time = o.eval_every_seconds > 0 && m_state.seconds >= next_eval_seconds;
+    bool eval_by_time = o.eval_every_seconds > 0 && m_state.seconds >= next_eval_seconds;
+    while (next_eval_at < o.eval_at_seconds.size() && m_state.seconds >= o.eval_at_seconds[next_eval_at]) {
+      eval_by_time = true;
+      ++next_eval_at;
+    }
     // The final evaluation follows the loop; do not evaluate the last step twice.
     const bool last = s >= o.max_steps || (o.max_seconds > 0 && m_state.seconds >= o.max_seconds);
     if ((eval_by_steps || eval_by_time) && !last) {
+      Stopwatch eval_time;
       EvalOutput e = evaluate({});
-      write_metrics_line(eval_line(e, m_state, wall.seconds()));
+      write_metrics_line(eval_line(e, m_state, wall.seconds(), eval_time.seconds()));
       last_metric = metric_text(e, m_method->primary_metric());
       while (o.eval_every_seconds > 0 && next_eval_seconds <= m_state.seconds)
         next_eval_seconds += o.eval_every_seconds;
@@ -170,8 +236,9 @@ EvalOutput Trainer::train(const fs::path& run_dir) {
   bar.done();
   save_checkpoint(ckpt_dir / format("step_{:09d}.pt", m_state.step));
   prune_checkpoints(ckpt_dir);
+  Stopwatch eval_time;
   EvalOutput final_eval = evaluate(run_dir);
-  write_metrics_line(eval_line(final_eval, m_state, wall.seconds()));
+  write_metrics_line(eval_line(final_eval, m_state, wall.seconds(), eval_time.seconds()));
   return final_eval;
 }
 
@@ -186,6 +253,7 @@ void Trainer::save_checkpoint(const fs::path& file) const {
   for (const auto& [k, t] : m_optimizer->state()) ar.write("optim." + k, t);
   for (size_t i = 0; i < m_ema->shadows().size(); ++i)
     ar.write(format("ema.{}", i), m_ema->shadows()[i]);
+  for (const auto& [k, t] : m_method->checkpoint_state()) ar.write("method." + k, t);
   ar.write("state.step", torch::tensor({m_state.step}, torch::kInt64));
   ar.write("state.seconds", torch::tensor({m_state.seconds}, torch::kFloat64));
   ar.write("state.skipped_steps", torch::tensor({m_state.skipped_steps}, torch::kInt64));
@@ -228,6 +296,12 @@ void Trainer::load_checkpoint(const fs::path& file, bool model_only) {
   m_state.seconds = read("state.seconds").item<double>();
   m_state.skipped_steps = read("state.skipped_steps").item<int64_t>();
   m_state.last_loss = read("state.last_loss").item<double>();
+  std::vector<std::pair<std::string, torch::Tensor>> method_state;
+  for (const auto& [k, t] : m_method->checkpoint_state()) {
+    torch::Tensor saved;
+    if (ar.try_read("method." + k, saved)) method_state.emplace_back(k, saved);
+  }
+  m_method->load_checkpoint_state(method_state, file.string());
   if (model_only) return;
   std::vector<std::pair<std::string, torch::Tensor>> optim;
   for (const auto& [k, t] : m_optimizer->state()) optim.emplace_back(k, read("optim." + k));

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/base/json.h"
 #include "core/config/config.h"
@@ -30,6 +31,7 @@ struct TrainOptions {
   int64_t log_every = 10;           ///< write a training line to metrics.jsonl every N steps
   int64_t eval_every_steps = 0;     ///< evaluate every N steps (0 = only at the end)
   double eval_every_seconds = 0;    ///< evaluate every S seconds of training (0 = off)
+  std::vector<double> eval_at_seconds;  ///< also evaluate when training time reaches each
   int64_t checkpoint_every_steps = 0;  ///< write a checkpoint every N steps (0 = at the end)
   int keep_checkpoints = 3;         ///< keep the newest K checkpoints
   int max_consecutive_nan = 10;     ///< stop after this many skipped steps in a row
@@ -46,6 +48,20 @@ struct TrainState {
   int64_t skipped_steps = 0;    ///< steps skipped for a non-finite loss or gradient
   int64_t consecutive_skips = 0;
   double last_loss = 0;
+};
+
+/// Running sums of the methods' per-step stats and counts (StepOutput): the window since the
+/// last metrics line, and counts over the whole run.
+struct StepTally {
+  Scalars stat_sums, count_sums, count_totals;
+  int64_t steps = 0;
+  double seconds = 0, total_seconds = 0;
+
+  void add(const StepOutput& out, double seconds);
+  /// Window averages of the stats and NAME_per_second rates of the counts; resets the window.
+  Scalars take_window();
+  /// NAME (total) and NAME_per_second (over all training this process ran) for every count.
+  Scalars totals() const;
 };
 
 /// Thrown when the NaN guard stops training.
@@ -65,6 +81,8 @@ class Trainer {
   const TrainOptions& options() const { return m_options; }
   TrainOptions& options() { return m_options; }
   const LrSchedule& schedule() const { return m_schedule; }
+  /// Counts of this process's training (rays, samples), with overall rates.
+  Scalars throughput() const { return m_tally.totals(); }
 
   /// One step: loss, NaN guard, backward, optimizer, EMA. Returns false when the step was
   /// skipped; throws TrainingDiverged after max_consecutive_nan skips in a row.
@@ -95,6 +113,8 @@ class Trainer {
   std::unique_ptr<Ema> m_ema;
   TrainOptions m_options;
   TrainState m_state;
+  StepTally m_tally;
+  StepOutput m_last_output;
   uint64_t m_seed;
   std::filesystem::path m_metrics_path;
 };

@@ -1,5 +1,5 @@
 // nrlab train CONFIG [a.b=value ...] | nrlab train --resume RUN_DIR [a.b=value ...]
-// nrlab eval RUN_DIR [--checkpoint FILE]
+// nrlab eval RUN_DIR [key=value ...] [--checkpoint FILE]
 #include <cstdio>
 
 #include "core/config/config.h"
@@ -50,10 +50,12 @@ int run_train(const Args& args) {
 int run_eval(const Args& args) {
   std::optional<std::string> checkpoint = args.option("checkpoint");
   args.check_options_used();
-  if (args.positionals.size() != 1 || !args.overrides.empty())
+  if (args.positionals.size() != 1)
     throw ConfigError({"command line"}, "",
-                      "usage: nrlab eval RUN_DIR [--checkpoint FILE] [--out DIR]");
-  auto r = neural::run_eval_job(args.positionals[0], checkpoint.value_or(""), args.out);
+                      "usage: nrlab eval RUN_DIR [key=value ...] [--checkpoint FILE] [--out DIR]");
+  std::vector<std::string> overrides = args.overrides;
+  if (args.threads) overrides.push_back("threads=" + std::to_string(*args.threads));
+  auto r = neural::run_eval_job(args.positionals[0], checkpoint.value_or(""), args.out, overrides);
   print_outputs(r.run_dir, r.summary);
   return 0;
 }
@@ -86,9 +88,12 @@ void register_train_command(CommandRegistry& r) {
     Command c;
     c.summary = "re-evaluate a training run from a checkpoint";
     c.usage =
-        "Usage: nrlab eval RUN_DIR [--checkpoint FILE] [--out DIR]\n\n"
-        "Loads RUN_DIR/config.yaml and the newest checkpoint (or FILE), evaluates the method\n"
-        "and writes its outputs and eval.json into DIR (default RUN_DIR/eval).\n";
+        "Usage: nrlab eval RUN_DIR [key=value ...] [--checkpoint FILE] [--out DIR] [--threads N]\n\n"
+        "Loads RUN_DIR/config.yaml (with the overrides, e.g. eval.max_views=0 or eval.split=val)\n"
+        "and the newest checkpoint (or FILE), evaluates the method and writes into DIR (default\n"
+        "RUN_DIR/eval): eval.json (metrics, step, training seconds), config.yaml, summary.json\n"
+        "and the method's outputs (nerf: views/NAME.png, NAME_error.png, NAME_depth.exr,\n"
+        "NAME_depth.png for every evaluated view and views/views.json with their metrics).\n";
     c.value_options = {"checkpoint"};
     c.run = run_eval;
     return c;

@@ -4,6 +4,8 @@
 // object, and a dataset without intrinsics or with a bad data section fails clearly.
 // nrlab-test-labels: integration
 #include "core/base/error.h"
+#include "core/base/fs.h"
+#include "core/base/json.h"
 #include "core/base/log.h"
 #include "neural/train/method.h"
 #include "neural/train/trainer.h"
@@ -47,6 +49,34 @@ TEST(Nerf, TrainingOnTheTinyDatasetBeatsTheUntrainedModelByAWideMargin) {
   EXPECT_LT(before, 18);
   EXPECT_GT(after, before + 10) << "before " << before << " dB, after " << after << " dB";
   EXPECT_GT(after, 26);
+}
+
+TEST(Nerf, CheckpointsKeepTheOccupancyGridAndEvaluationWritesEveryView) {
+  set_log_level(LogLevel::Warn);
+  testing::ScratchDir dir;
+  Config cfg = smoke_config({"train.max_steps=40", "train.max_seconds=0", "train.progress=false",
+                             "train.eval_every_seconds=0"});
+  Trainer trainer(cfg, create_method(cfg), 0);
+  const EvalOutput trained = trainer.train(dir / "run");
+  // Every test view: prediction, error map, depth (EXR and picture), and their metrics.
+  for (const char* name : {"r_000", "r_001", "r_002", "r_003"})
+    for (const char* suffix : {".png", "_error.png", "_depth.exr", "_depth.png"})
+      EXPECT_TRUE(std::filesystem::exists(dir / "run/views" / (std::string(name) + suffix))) << name << suffix;
+  const Json views = Json::parse(read_file(dir / "run/views/views.json"));
+  ASSERT_EQ(views.at("views").as_array().size(), 4u);
+  EXPECT_EQ(views.at("split").as_string(), "test");
+
+  // A model restored from the checkpoint marches through the same grid: the same images.
+  Trainer restored(cfg, create_method(cfg), 0);
+  restored.load_checkpoint(Trainer::latest_checkpoint(dir / "run"), /*model_only=*/true);
+  const EvalOutput again = restored.evaluate({});
+  EXPECT_EQ(psnr_of(again), psnr_of(trained));
+  // A grid of another resolution does not fit the checkpoint.
+  Config other = smoke_config({"occupancy.resolution=16"});
+  Trainer mismatched(other, create_method(other), 0);
+  NR_EXPECT_THROW_MSG(mismatched.load_checkpoint(Trainer::latest_checkpoint(dir / "run")), InputError,
+                      "occupancy grid");
+  set_log_level(LogLevel::Info);
 }
 
 TEST(Nerf, BadDataSectionsFailBeforeTraining) {

@@ -152,5 +152,24 @@ TEST(OccupancyGrid, BeforeAnyUpdateEveryStepIsSampledAndNaNNeverOccupies) {
   NR_EXPECT_THROW_MSG(OccupancyGrid(options(0)), Error, "resolution");
 }
 
+TEST(OccupancyGrid, ARestoredStateGivesTheSameBitfield) {
+  OccupancyGrid grid(options(16));
+  Pcg32 rng(3, 4);
+  for (int i = 0; i < 3; ++i) grid.update(sphere_density, rng);
+  OccupancyGrid copy(options(16));
+  copy.set_state(grid.densities(), grid.updates());
+  EXPECT_EQ(copy.updates(), 3);
+  EXPECT_GT(copy.occupied_count(), 0);
+  for (int z = 0; z < 16; ++z)
+    for (int y = 0; y < 16; ++y)
+      for (int x = 0; x < 16; ++x) ASSERT_EQ(copy.occupied(x, y, z), grid.occupied(x, y, z));
+  // Wrong sizes are refused; NaN and negative densities restore as empty cells.
+  NR_EXPECT_THROW_MSG(copy.set_state(std::vector<float>(10, 1.f), 1), Error, "cells");
+  std::vector<float> bad(16 * 16 * 16, std::nanf(""));
+  bad[0] = -1.f;
+  copy.set_state(bad, 1);
+  EXPECT_EQ(copy.occupied_count(), 0);
+}
+
 }  // namespace
 }  // namespace nrlab::neural

@@ -38,7 +38,8 @@ class Regression : public Method {
       // Finite loss, non-finite gradient: d sqrt(u)/du is infinite at u = 0.
       loss = loss + torch::sqrt(m_net->weight.sum() * 0);
     }
-    return {loss, {}};
+    // A per-step statistic (averaged per logging window) and a count (logged as a rate).
+    return {loss, {{"step_parity", static_cast<double>(step % 2)}}, {{"items", 32.0}}};
   }
   EvalOutput evaluate(const fs::path& out_dir) override {
     torch::Tensor x = torch::linspace(-1, 1, 64).view({16, 4});
@@ -127,13 +128,39 @@ TEST_F(TrainerTest, TrainingReducesTheLossAndWritesMetrics) {
     last_seconds = j.at("seconds").as_number();
     if (kind == "train") {
       EXPECT_TRUE(j.find("loss") && j.find("lr") && j.find("samples_per_second"));
+      // Windows of 50 steps: half of them odd; items counted per second of the window.
+      EXPECT_DOUBLE_EQ(j.at("step_parity").as_number(), 0.5);
+      EXPECT_GT(j.at("items_per_second").as_number(), 0);
     } else {
+      EXPECT_GE(j.at("eval_seconds").as_number(), 0);
       EXPECT_TRUE(j.find("mse"));
     }
   }
   EXPECT_EQ(train_lines, 4);
   EXPECT_EQ(eval_lines, 2);  // step 100 and the final evaluation
   EXPECT_TRUE(fs::exists(dir / "run/eval.txt"));
+  const Scalars totals = t->throughput();
+  ASSERT_EQ(totals.size(), 2u);
+  EXPECT_EQ(totals[0].first, "items");
+  EXPECT_DOUBLE_EQ(totals[0].second, 200 * 32);
+  EXPECT_EQ(totals[1].first, "items_per_second");
+  EXPECT_GT(totals[1].second, 0);
+}
+
+TEST_F(TrainerTest, EvaluatesAtTheListedTrainingTimes) {
+  // Both times pass during the first step: one evaluation for both, then the final one.
+  auto t = make_trainer(config({"train.eval_at_seconds=[1e-9, 2e-9]"}));
+  t->train(dir / "run");
+  std::ifstream in(dir / "run/metrics.jsonl");
+  std::string line;
+  std::vector<int64_t> eval_steps;
+  while (std::getline(in, line)) {
+    Json j = Json::parse(line);
+    if (j.at("kind").as_string() == "eval") eval_steps.push_back(j.at("step").as_int());
+  }
+  EXPECT_EQ(eval_steps, (std::vector<int64_t>{1, 20}));
+  NR_EXPECT_THROW_MSG(make_trainer(config({"train.eval_at_seconds=[60, 0]"})), ConfigError,
+                      "eval_at_seconds");
 }
 
 TEST_F(TrainerTest, KeepsTheNewestCheckpoints) {

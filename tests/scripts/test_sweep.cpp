@@ -247,6 +247,12 @@ TEST(Sweep, ImageFitSweepReportsAccuracyAgainstTimeAndSize) {
   const fs::path run_report = out / "runs" / rows[0].at("run").as_string() / "report";
   EXPECT_TRUE(fs::exists(run_report / "figures/loss_vs_time.png"));
   EXPECT_TRUE(fs::exists(run_report / "figures/psnr_vs_time.png"));
+  EXPECT_TRUE(fs::exists(run_report / "figures/throughput_vs_time.png"));
+  // The evaluations as a table of accuracy against training time (steps 20, 40 and 60).
+  const std::string html = read(run_report / "index.html");
+  const size_t table = html.find("Evaluations during training");
+  ASSERT_NE(table, std::string::npos);
+  EXPECT_NE(html.find("<td>40</td>", table), std::string::npos);
   expect_browser_ok(run_report / "index.html", dir / "run_report.png");
   // Not a run or sweep folder.
   r = run({"report", dir.path().string()});

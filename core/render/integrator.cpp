@@ -4,6 +4,12 @@
 
 namespace nrlab {
 
+void Integrator::li_batch(std::span<const Ray> rays, std::span<Sampler* const> samplers,
+                          const RenderContext& ctx, IntegratorCounters& counters,
+                          std::span<LiSample> out) const {
+  for (size_t i = 0; i < rays.size(); ++i) out[i] = li(rays[i], *samplers[i], ctx, counters);
+}
+
 Image Integrator::to_display(const Image& mean, const ToneMapOptions& tone_map) const {
   return nrlab::to_display(mean, tone_map);
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -67,6 +68,16 @@ class Integrator {
   /// (already started for this pixel sample) so results are deterministic.
   virtual LiSample li(const Ray& ray, Sampler& sampler, const RenderContext& ctx,
                       IntegratorCounters& counters) const = 0;
+
+  /// li() for a batch of camera rays, each with its own sampler (started for its pixel
+  /// sample), results in `out`; sizes match. The result must equal li()'s for every ray.
+  /// Integrators that trace in waves (the path tracer: one Embree batch per bounce) override
+  /// it; the default calls li() ray by ray.
+  virtual void li_batch(std::span<const Ray> rays, std::span<Sampler* const> samplers,
+                        const RenderContext& ctx, IntegratorCounters& counters,
+                        std::span<LiSample> out) const;
+  /// Whether li_batch() is worth calling (the renderer then hands over batches of paths).
+  virtual bool traces_batches() const { return false; }
 
   /// Called once per render, before any li(): decides per-render code paths (the path tracer
   /// picks its specialization from the scene's effects here).

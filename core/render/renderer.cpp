@@ -26,6 +26,8 @@ RenderOptions RenderOptions::from_config(const Config& cfg, int spp) {
     cfg.fail("max_seconds", "must be >= 0 (0 = no limit)");
   o.tile_size = cfg.get<int>("tile_size", 16);
   if (o.tile_size < 1 || o.tile_size > 1024) cfg.fail("tile_size", "must be in [1, 1024]");
+  o.batch = cfg.get<int>("batch", o.batch);
+  if (o.batch < 1 || o.batch > 65536) cfg.fail("batch", "must be in [1, 65536] (1 = one path at a time)");
   o.aovs = parse_aovs(cfg, "aovs");
   return o;
 }
@@ -45,10 +47,29 @@ RenderResult render(const RenderContext& ctx, Integrator& integrator, const Samp
   const int tiles_x = (res.x + ts - 1) / ts, tiles_y = (res.y + ts - 1) / ts;
   const int64_t n_tiles = static_cast<int64_t>(tiles_x) * tiles_y;
 
-  // One sampler clone and one set of tallies per thread.
+  // One sampler clone and one set of tallies per thread; in batches, one clone per path.
   const int n_threads = num_threads();
   std::vector<std::unique_ptr<Sampler>> samplers;
   for (int t = 0; t < n_threads; ++t) samplers.push_back(sampler.clone());
+  const bool batched = integrator.traces_batches() && options.batch > 1;
+  const size_t batch = batched ? static_cast<size_t>(options.batch) : 0;
+  struct BatchScratch {
+    std::vector<std::unique_ptr<Sampler>> owned;
+    std::vector<Sampler*> samplers;
+    std::vector<Ray> rays;
+    std::vector<LiSample> out;
+    std::vector<Vec2i> pixels;
+  };
+  std::vector<BatchScratch> batches(batched ? static_cast<size_t>(n_threads) : 0);
+  for (BatchScratch& b : batches) {
+    for (size_t k = 0; k < batch; ++k) {
+      b.owned.push_back(sampler.clone());
+      b.samplers.push_back(b.owned.back().get());
+    }
+    b.rays.reserve(batch);
+    b.out.resize(batch);
+    b.pixels.reserve(batch);
+  }
   std::vector<IntegratorCounters> counters(static_cast<size_t>(n_threads));
   std::vector<FilmStats> film_stats(static_cast<size_t>(n_threads));
 
@@ -72,6 +93,37 @@ RenderResult render(const RenderContext& ctx, Integrator& integrator, const Samp
         const int x0 = static_cast<int>(tile % tiles_x) * ts,
                   y0 = static_cast<int>(tile / tiles_x) * ts;
         const int x1 = std::min(res.x, x0 + ts), y1 = std::min(res.y, y0 + ts);
+        if (batched) {
+          // The tile's pixel samples in batches, in the order of the loop below (pixel by
+          // pixel, samples in order), so the film adds them in the same order.
+          BatchScratch& b = batches[static_cast<size_t>(thread)];
+          auto flush = [&] {
+            const size_t n = b.rays.size();
+            integrator.li_batch(b.rays, std::span<Sampler* const>(b.samplers.data(), n), ctx, c,
+                                std::span<LiSample>(b.out.data(), n));
+            for (size_t k = 0; k < n; ++k)
+              result.film.add_sample(b.pixels[k].x, b.pixels[k].y, b.out[k].value, b.out[k].alpha, fs);
+            b.rays.clear();
+            b.pixels.clear();
+          };
+          for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x)
+              for (int i = first; i < first + count; ++i) {
+                Sampler& ps = *b.samplers[b.rays.size()];
+                ps.start_pixel_sample({x, y}, i);
+                Vec2f offset = filter.sample(ps.get_pixel_2d());
+                Vec2f p_film(static_cast<float>(x) + 0.5f + offset.x,
+                             static_cast<float>(y) + 0.5f + offset.y);
+                Ray camera_ray = ctx.camera.generate_ray(p_film);
+                if (aovs) aovs->add(x, y, i, camera_ray, ctx, aov_stats);
+                b.rays.push_back(camera_ray);
+                b.pixels.push_back({x, y});
+                if (b.rays.size() == batch) flush();
+              }
+          if (!b.rays.empty()) flush();
+          bar.update(static_cast<int64_t>(x1 - x0) * (y1 - y0) * count);
+          continue;
+        }
         for (int y = y0; y < y1; ++y)
           for (int x = x0; x < x1; ++x)
             for (int i = first; i < first + count; ++i) {

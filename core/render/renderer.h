@@ -19,6 +19,10 @@ struct RenderOptions {
   int spp = 16;            ///< target samples per pixel
   double max_seconds = 0;  ///< time budget; 0 = none (render all spp)
   int tile_size = 16;      ///< pixels per tile side
+  /// Paths traced together by integrators that trace in waves (Integrator::traces_batches):
+  /// one Embree batch per bounce over this many pixel samples of a tile. 1 = one path at a
+  /// time (li()). The image is the same bits either way.
+  int batch = 4096;
   bool progress = true;    ///< show a progress bar
   std::vector<Aov> aovs;   ///< AOVs rendered alongside (one extra camera ray per sample)
   /// Called after every pass with the film so far, the spp done and the seconds of rendering
@@ -26,7 +30,7 @@ struct RenderOptions {
   /// 64 spp) even without a time budget; the image is the same bits either way.
   std::function<void(const Film& film, int spp_done, double seconds)> on_pass;
 
-  /// Reads `max_seconds`, `tile_size` and `aovs` from the render section (spp comes from the
+  /// Reads `max_seconds`, `tile_size`, `batch` and `aovs` from the render section (spp comes from the
   /// sampler).
   static RenderOptions from_config(const Config& cfg, int spp);
 };

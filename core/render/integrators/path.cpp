@@ -10,6 +10,8 @@
 // refraction_events so tests can see that it never runs.
 #include <array>
 #include <cmath>
+#include <optional>
+#include <span>
 #include <typeinfo>
 
 #include "core/accel/embree_scene.h"
@@ -61,11 +63,39 @@ struct PathOptions {
   bool visible_emitters = true;
 };
 
-/// One camera path. Compiled once per combination of the feature bits F (see the file comment)
-/// and sampler type: SamplerT = SobolSampler (final, inline draws) or the Sampler interface.
+/// One path between bounces.
+struct PathState {
+  Rgb L{0.f}, beta{1.f};
+  float eta_scale = 1.f;         // product of eta^2 over refractions (for Russian roulette)
+  bool specular_bounce = false;  // the last bounce sampled a delta lobe
+  bool after_diffuse = false;    // a non-specular bounce happened (for the caustics switch)
+  float prev_bsdf_pdf = 0.f;     // solid-angle pdf of the last BSDF sample, for MIS on emitters
+  LightSampleContext prev_ctx;
+  Ray ray;                       // the ray to trace next
+  int depth = 0;
+  float alpha = 0.f;             // coverage: the camera ray hit geometry
+};
+
+/// A shadow ray of next-event estimation: its contribution counts when it is unoccluded.
+struct ShadowTest {
+  Ray ray;
+  Rgb contribution;
+};
+
+/// One bounce of one path, given what its ray found (`hit`, or nothing): adds the emission
+/// seen, and unless the path ends there, samples a light (setting `shadow` when that sample
+/// needs a shadow ray; the caller traces it and adds the contribution when unoccluded) and the
+/// next direction (s.ray). Returns false when the path has ended (a pending shadow test still
+/// counts). Draws come from `sampler` in a fixed order per bounce, so the scalar loop
+/// (path_li) and the wavefront (path_li_batch), which trace the same rays in another order,
+/// give the same image.
+///
+/// Compiled once per combination of the feature bits F (see the file comment) and sampler
+/// type: SamplerT = SobolSampler (final, inline draws) or the Sampler interface.
 template <uint32_t F, class SamplerT>
-LiSample path_li(const PathOptions& o, const MaterialBxdfs& bxdfs, const Ray& camera_ray,
-                 SamplerT& sampler, const RenderContext& ctx, IntegratorCounters& counters) {
+bool path_bounce(const PathOptions& o, const MaterialBxdfs& bxdfs, PathState& s,
+                 const std::optional<Hit>& hit, SamplerT& sampler, const RenderContext& ctx,
+                 IntegratorCounters& counters, std::optional<ShadowTest>& shadow) {
   constexpr bool kHasArea = (F & kArea) != 0;
   constexpr bool kHasDelta = (F & kDelta) != 0;
   constexpr bool kHasEnv = (F & kEnv) != 0;
@@ -73,6 +103,7 @@ LiSample path_li(const PathOptions& o, const MaterialBxdfs& bxdfs, const Ray& ca
   constexpr bool kHasRefraction = (F & kRefraction) != 0;
   constexpr bool kHasLights = kHasArea || kHasDelta || kHasEnv;
   const LightSet& lights = *ctx.lights;
+  const int depth = s.depth;
 
   // MIS weights of the two estimators of direct light; with one strategy alone, that one
   // gets weight 1 and the other 0 (still unbiased: each alone covers every non-delta light).
@@ -84,152 +115,215 @@ LiSample path_li(const PathOptions& o, const MaterialBxdfs& bxdfs, const Ray& ca
     return o.strategy == Strategy::Mis ? power_heuristic(light_pdf, bsdf_pdf)
                                        : (o.strategy == Strategy::Light ? 1.f : 0.f);
   };
-  if (ctx.ray_log) ctx.ray_log->intersect.push_back(camera_ray);
 
-  LiSample out;
-  Rgb L(0.f), beta(1.f);
-  float eta_scale = 1.f;         // product of eta^2 over refractions (for Russian roulette)
-  bool specular_bounce = false;  // the last bounce sampled a delta lobe
-  bool after_diffuse = false;    // a non-specular bounce happened (for the caustics switch)
-  float prev_bsdf_pdf = 0.f;     // solid-angle pdf of the last BSDF sample, for MIS on emitters
-  LightSampleContext prev_ctx;
-  Ray ray = camera_ray;
-  ++counters.camera_rays;
+  // --- What the ray found ------------------------------------------------------------------
+  if (depth > 0) ++counters.secondary_rays;
+  // Emitted light is added without MIS for camera rays and after delta bounces (light
+  // sampling cannot produce those directions), except that the caustics switch drops light
+  // reached through specular chains after a diffuse bounce.
+  const bool unweighted = depth == 0 || (kHasSpecular && s.specular_bounce);
+  const bool count_emission = (depth > 0 || o.visible_emitters) &&
+                              !(kHasSpecular && s.specular_bounce && s.after_diffuse && !o.caustics);
+  const Ray& ray = s.ray;
 
-  for (int depth = 0;; ++depth) {
-    // --- Intersect -------------------------------------------------------------------------------
-    if (depth > 0) ++counters.secondary_rays;
-    std::optional<Hit> hit = ctx.accel.intersect(ray);
-    // Emitted light is added without MIS for camera rays and after delta bounces (light
-    // sampling cannot produce those directions), except that the caustics switch drops light
-    // reached through specular chains after a diffuse bounce.
-    const bool unweighted = depth == 0 || (kHasSpecular && specular_bounce);
-    const bool count_emission = (depth > 0 || o.visible_emitters) &&
-                                !(kHasSpecular && specular_bounce && after_diffuse && !o.caustics);
-
-    if (!hit) {
-      if constexpr (kHasEnv) {
-        Vec3f d = normalize(ray.d);
-        Rgb le = lights.environment_radiance(d);
-        if (count_emission && max_component(le) > 0) {
-          ++counters.emitter_hits;
-          if (unweighted) {
-            L += beta * le;
-          } else {
-            int64_t env = lights.environment_index();
-            float light_pdf =
-                lights.choice_pmf(static_cast<size_t>(env)) * lights.environment_pdf(d);
-            L += beta * le * weight_bsdf(prev_bsdf_pdf, light_pdf);
-          }
-        }
-      }
-      break;
-    }
-    SurfaceInteraction si = ctx.accel.interaction(ray, *hit);
-    if (depth == 0) out.alpha = 1.f;
-
-    // --- Emission of a hit area light
-    // --------------------------------------------------------------
-    if constexpr (kHasArea) {
-      int64_t light = lights.area_light_index(si.instance, si.triangle);
-      if (light >= 0 && count_emission) {
-        Rgb le = lights.area_radiance(static_cast<size_t>(light), si.n, si.uv, si.wo);
-        if (max_component(le) > 0) {
-          ++counters.emitter_hits;
-          if (unweighted) {
-            L += beta * le;
-          } else {
-            float light_pdf =
-                lights.choice_pmf(static_cast<size_t>(light)) *
-                lights.pdf_li(static_cast<size_t>(light), prev_ctx, normalize(ray.d), si.p, si.n);
-            L += beta * le * weight_bsdf(prev_bsdf_pdf, light_pdf);
-          }
+  if (!hit) {
+    if constexpr (kHasEnv) {
+      Vec3f d = normalize(ray.d);
+      Rgb le = lights.environment_radiance(d);
+      if (count_emission && max_component(le) > 0) {
+        ++counters.emitter_hits;
+        if (unweighted) {
+          s.L += s.beta * le;
+        } else {
+          int64_t env = lights.environment_index();
+          float light_pdf = lights.choice_pmf(static_cast<size_t>(env)) * lights.environment_pdf(d);
+          s.L += s.beta * le * weight_bsdf(s.prev_bsdf_pdf, light_pdf);
         }
       }
     }
-    if (depth >= o.max_depth) break;
+    return false;
+  }
+  SurfaceInteraction si = ctx.accel.interaction(ray, *hit);
+  if (depth == 0) s.alpha = 1.f;
 
-    // --- Scatter
-    // -----------------------------------------------------------------------------------
-    Bsdf bsdf = bxdfs.bsdf(si);
-    const Vec3f wo = si.wo;
-    const Vec3f ns = bsdf.shading_frame().n;
-    ++counters.bounces;
-
-    // Next-event estimation: one light chosen by power, MIS-weighted against BSDF sampling.
-    if constexpr (kHasLights) {
-      const float u_light = sampler.get_1d();
-      const Vec2f u_point = sampler.get_2d();
-      if (bsdf.has_non_specular() && o.strategy != Strategy::Bsdf) {
-        if (auto chosen = lights.choose(u_light)) {
-          auto [light, pmf] = *chosen;
-          LightSampleContext lctx{si.p, si.n, si.p_error};
-          ++counters.light_samples;
-          if (auto ls = lights.sample_li(light, lctx, u_point);
-              ls && ls->pdf > 0 && max_component(ls->L) > 0) {
-            const Bsdf::Eval e = bsdf.eval(wo, ls->wi);
-            Rgb f = e.f * std::fabs(dot(ls->wi, ns));
-            if (max_component(f) > 0) {
-              Ray shadow =
-                  std::isinf(ls->distance) ? spawn_ray(si, ls->wi) : spawn_ray_to(si, ls->p_light);
-              if (ctx.ray_log) ctx.ray_log->occluded.push_back(shadow);
-              ++counters.secondary_rays;
-              ++counters.shadow_rays;
-              if (!ctx.accel.occluded(shadow)) {
-                if (ls->delta) {
-                  L += beta * f * ls->L / pmf;
-                } else {
-                  float light_pdf = pmf * ls->pdf;
-                  L += beta * f * ls->L * (weight_light(light_pdf, e.pdf) / light_pdf);
-                }
-              }
-            }
-          }
+  // --- Emission of a hit area light ----------------------------------------------------------
+  if constexpr (kHasArea) {
+    int64_t light = lights.area_light_index(si.instance, si.triangle);
+    if (light >= 0 && count_emission) {
+      Rgb le = lights.area_radiance(static_cast<size_t>(light), si.n, si.uv, si.wo);
+      if (max_component(le) > 0) {
+        ++counters.emitter_hits;
+        if (unweighted) {
+          s.L += s.beta * le;
+        } else {
+          float light_pdf =
+              lights.choice_pmf(static_cast<size_t>(light)) *
+              lights.pdf_li(static_cast<size_t>(light), s.prev_ctx, normalize(ray.d), si.p, si.n);
+          s.L += s.beta * le * weight_bsdf(s.prev_bsdf_pdf, light_pdf);
         }
       }
-    }
-
-    // BSDF sampling: the next direction.
-    const float u_lobe = sampler.get_1d();
-    const Vec2f u_dir = sampler.get_2d();
-    std::optional<BsdfSample> bs = bsdf.sample(wo, u_lobe, u_dir);
-    if (!bs || !(bs->pdf > 0) || max_component(bs->f) <= 0) {
-      ++counters.bsdf_failures;
-      break;
-    }
-    beta *= bs->f * (std::fabs(dot(bs->wi, ns)) / bs->pdf);
-    if constexpr (kHasSpecular) {
-      specular_bounce = bs->specular();
-      if (!specular_bounce) after_diffuse = true;
-    } else {
-      after_diffuse = true;
-    }
-    prev_bsdf_pdf = bs->specular() ? INFINITY : bs->pdf;
-    if constexpr (kHasRefraction) {
-      ++counters.refraction_checks;
-      if (bs->transmission()) {
-        ++counters.refraction_events;
-        eta_scale *= bs->eta * bs->eta;
-      }
-    }
-    prev_ctx = {si.p, si.n, si.p_error};
-    ray = spawn_ray(si, bs->wi);
-    if (ctx.ray_log) ctx.ray_log->intersect.push_back(ray);
-
-    // Russian roulette on the throughput (with the radiance scaling of refraction undone, so
-    // paths inside glass are not killed for their eta^2 factor).
-    const float u_rr = sampler.get_1d();
-    if (depth + 1 > o.rr_depth) {
-      float survive = std::min(o.rr_max_survival, max_component(beta * eta_scale));
-      if (!(u_rr < survive)) {
-        ++counters.rr_terminated;
-        break;
-      }
-      beta /= survive;
     }
   }
-  out.value = L;
-  return out;
+  if (depth >= o.max_depth) return false;
+
+  // --- Scatter -------------------------------------------------------------------------------
+  Bsdf bsdf = bxdfs.bsdf(si);
+  const Vec3f wo = si.wo;
+  const Vec3f ns = bsdf.shading_frame().n;
+  ++counters.bounces;
+
+  // Next-event estimation: one light chosen by power, MIS-weighted against BSDF sampling.
+  if constexpr (kHasLights) {
+    const float u_light = sampler.get_1d();
+    const Vec2f u_point = sampler.get_2d();
+    if (bsdf.has_non_specular() && o.strategy != Strategy::Bsdf) {
+      if (auto chosen = lights.choose(u_light)) {
+        auto [light, pmf] = *chosen;
+        LightSampleContext lctx{si.p, si.n, si.p_error};
+        ++counters.light_samples;
+        if (auto ls = lights.sample_li(light, lctx, u_point);
+            ls && ls->pdf > 0 && max_component(ls->L) > 0) {
+          const Bsdf::Eval e = bsdf.eval(wo, ls->wi);
+          Rgb f = e.f * std::fabs(dot(ls->wi, ns));
+          if (max_component(f) > 0) {
+            Ray shadow_ray =
+                std::isinf(ls->distance) ? spawn_ray(si, ls->wi) : spawn_ray_to(si, ls->p_light);
+            if (ctx.ray_log) ctx.ray_log->occluded.push_back(shadow_ray);
+            ++counters.secondary_rays;
+            ++counters.shadow_rays;
+            const Rgb contribution =
+                ls->delta ? s.beta * f * ls->L / pmf
+                          : s.beta * f * ls->L * (weight_light(pmf * ls->pdf, e.pdf) / (pmf * ls->pdf));
+            shadow = ShadowTest{shadow_ray, contribution};
+          }
+        }
+      }
+    }
+  }
+
+  // BSDF sampling: the next direction.
+  const float u_lobe = sampler.get_1d();
+  const Vec2f u_dir = sampler.get_2d();
+  std::optional<BsdfSample> bs = bsdf.sample(wo, u_lobe, u_dir);
+  if (!bs || !(bs->pdf > 0) || max_component(bs->f) <= 0) {
+    ++counters.bsdf_failures;
+    return false;
+  }
+  s.beta *= bs->f * (std::fabs(dot(bs->wi, ns)) / bs->pdf);
+  if constexpr (kHasSpecular) {
+    s.specular_bounce = bs->specular();
+    if (!s.specular_bounce) s.after_diffuse = true;
+  } else {
+    s.after_diffuse = true;
+  }
+  s.prev_bsdf_pdf = bs->specular() ? INFINITY : bs->pdf;
+  if constexpr (kHasRefraction) {
+    ++counters.refraction_checks;
+    if (bs->transmission()) {
+      ++counters.refraction_events;
+      s.eta_scale *= bs->eta * bs->eta;
+    }
+  }
+  s.prev_ctx = {si.p, si.n, si.p_error};
+  s.ray = spawn_ray(si, bs->wi);
+  if (ctx.ray_log) ctx.ray_log->intersect.push_back(s.ray);
+  s.depth = depth + 1;
+
+  // Russian roulette on the throughput (with the radiance scaling of refraction undone, so
+  // paths inside glass are not killed for their eta^2 factor).
+  const float u_rr = sampler.get_1d();
+  if (depth + 1 > o.rr_depth) {
+    float survive = std::min(o.rr_max_survival, max_component(s.beta * s.eta_scale));
+    if (!(u_rr < survive)) {
+      ++counters.rr_terminated;
+      return false;
+    }
+    s.beta /= survive;
+  }
+  return true;
+}
+
+/// One camera path, one ray at a time.
+template <uint32_t F, class SamplerT>
+LiSample path_li(const PathOptions& o, const MaterialBxdfs& bxdfs, const Ray& camera_ray,
+                 SamplerT& sampler, const RenderContext& ctx, IntegratorCounters& counters) {
+  if (ctx.ray_log) ctx.ray_log->intersect.push_back(camera_ray);
+  ++counters.camera_rays;
+  PathState s;
+  s.ray = camera_ray;
+  std::optional<ShadowTest> shadow;
+  for (;;) {
+    const bool more = path_bounce<F>(o, bxdfs, s, ctx.accel.intersect(s.ray), sampler, ctx, counters, shadow);
+    if (shadow) {
+      if (!ctx.accel.occluded(shadow->ray)) s.L += shadow->contribution;
+      shadow.reset();
+    }
+    if (!more) break;
+  }
+  return {s.L, s.alpha};
+}
+
+/// Per-thread buffers of the wavefront, reused across batches.
+struct WavefrontScratch {
+  std::vector<PathState> paths;
+  std::vector<uint32_t> active, next;
+  std::vector<Ray> rays, shadow_rays;
+  std::vector<std::optional<Hit>> hits;
+  std::vector<uint32_t> shadow_owner;
+  std::vector<Rgb> shadow_contribution;
+  std::vector<uint8_t> occluded;
+};
+thread_local WavefrontScratch t_wavefront;
+
+/// A batch of camera paths traced in waves: every live path's ray of one bounce goes to Embree
+/// as one batch (coherent for the camera rays), then every path shades its hit, then the
+/// bounce's shadow rays go as one batch. Each path draws from its own sampler in the order of
+/// path_bounce, and adds its terms in the same order as path_li, so both give the same result.
+template <uint32_t F, class SamplerT>
+void path_li_batch(const PathOptions& o, const MaterialBxdfs& bxdfs, std::span<const Ray> camera_rays,
+                   std::span<Sampler* const> samplers, const RenderContext& ctx,
+                   IntegratorCounters& counters, std::span<LiSample> out) {
+  WavefrontScratch& w = t_wavefront;
+  const size_t n = camera_rays.size();
+  w.paths.assign(n, PathState{});
+  w.active.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    w.paths[i].ray = camera_rays[i];
+    w.active[i] = static_cast<uint32_t>(i);
+    if (ctx.ray_log) ctx.ray_log->intersect.push_back(camera_rays[i]);
+  }
+  counters.camera_rays += static_cast<int64_t>(n);
+  for (bool camera = true; !w.active.empty(); camera = false) {
+    const size_t m = w.active.size();
+    w.rays.resize(m);
+    w.hits.resize(m);
+    for (size_t k = 0; k < m; ++k) w.rays[k] = w.paths[w.active[k]].ray;
+    ctx.accel.intersect(w.rays, w.hits, /*coherent=*/camera);
+    w.next.clear();
+    w.shadow_rays.clear();
+    w.shadow_owner.clear();
+    w.shadow_contribution.clear();
+    for (size_t k = 0; k < m; ++k) {
+      const uint32_t i = w.active[k];
+      std::optional<ShadowTest> shadow;
+      const bool more = path_bounce<F>(o, bxdfs, w.paths[i], w.hits[k], static_cast<SamplerT&>(*samplers[i]),
+                                       ctx, counters, shadow);
+      if (shadow) {
+        w.shadow_rays.push_back(shadow->ray);
+        w.shadow_owner.push_back(i);
+        w.shadow_contribution.push_back(shadow->contribution);
+      }
+      if (more) w.next.push_back(i);
+    }
+    if (!w.shadow_rays.empty()) {
+      w.occluded.resize(w.shadow_rays.size());
+      ctx.accel.occluded(w.shadow_rays, w.occluded, /*coherent=*/false);
+      for (size_t j = 0; j < w.shadow_rays.size(); ++j)
+        if (!w.occluded[j]) w.paths[w.shadow_owner[j]].L += w.shadow_contribution[j];
+    }
+    std::swap(w.active, w.next);
+  }
+  for (size_t i = 0; i < n; ++i) out[i] = {w.paths[i].L, w.paths[i].alpha};
 }
 
 template <class SamplerT>
@@ -246,6 +340,19 @@ constexpr std::array<LiFn<Sampler>, 32> kPathTable =
     make_table<Sampler>(std::make_index_sequence<32>{});
 constexpr std::array<LiFn<SobolSampler>, 32> kSobolPathTable =
     make_table<SobolSampler>(std::make_index_sequence<32>{});
+
+template <class SamplerT>
+using BatchFn = void (*)(const PathOptions&, const MaterialBxdfs&, std::span<const Ray>,
+                         std::span<Sampler* const>, const RenderContext&, IntegratorCounters&,
+                         std::span<LiSample>);
+template <class SamplerT, size_t... I>
+constexpr std::array<BatchFn<SamplerT>, sizeof...(I)> make_batch_table(std::index_sequence<I...>) {
+  return {&path_li_batch<static_cast<uint32_t>(I), SamplerT>...};
+}
+constexpr std::array<BatchFn<Sampler>, 32> kBatchTable =
+    make_batch_table<Sampler>(std::make_index_sequence<32>{});
+constexpr std::array<BatchFn<SobolSampler>, 32> kSobolBatchTable =
+    make_batch_table<SobolSampler>(std::make_index_sequence<32>{});
 
 class PathIntegrator : public Integrator {
  public:
@@ -288,6 +395,8 @@ class PathIntegrator : public Integrator {
     m_options.visible_emitters = m_effects.visible_emitters;
     m_li = kPathTable[m_effects.specialization_bits() & kAllFeatures];
     m_li_sobol = kSobolPathTable[m_effects.specialization_bits() & kAllFeatures];
+    m_batch = kBatchTable[m_effects.specialization_bits() & kAllFeatures];
+    m_batch_sobol = kSobolBatchTable[m_effects.specialization_bits() & kAllFeatures];
   }
 
   bool needs_lights() const override { return true; }
@@ -302,6 +411,21 @@ class PathIntegrator : public Integrator {
                         counters);
     return m_li(m_options, m_bxdfs, ray, sampler, ctx, counters);
   }
+
+  void li_batch(std::span<const Ray> rays, std::span<Sampler* const> samplers,
+                const RenderContext& ctx, IntegratorCounters& counters,
+                std::span<LiSample> out) const override {
+    NR_CHECK_MSG(m_bxdfs.scene() == &ctx.scene, "li_batch() before prepare() on this scene");
+    NR_CHECK(samplers.size(), ==, rays.size());
+    NR_CHECK(out.size(), ==, rays.size());
+    if (rays.empty()) return;
+    // One sampler type per render (clones of one prototype).
+    if (typeid(*samplers[0]) == typeid(SobolSampler))
+      m_batch_sobol(m_options, m_bxdfs, rays, samplers, ctx, counters, out);
+    else
+      m_batch(m_options, m_bxdfs, rays, samplers, ctx, counters, out);
+  }
+  bool traces_batches() const override { return true; }
 
   std::string name() const override { return m_direct_only ? "direct" : "path"; }
   std::string to_string() const override {
@@ -321,6 +445,8 @@ class PathIntegrator : public Integrator {
   MaterialBxdfs m_bxdfs;  ///< the BxDFs of the untextured materials of the prepared scene
   LiFn<Sampler> m_li = kPathTable[kAllFeatures];
   LiFn<SobolSampler> m_li_sobol = kSobolPathTable[kAllFeatures];
+  BatchFn<Sampler> m_batch = kBatchTable[kAllFeatures];
+  BatchFn<SobolSampler> m_batch_sobol = kSobolBatchTable[kAllFeatures];
 };
 
 }  // namespace

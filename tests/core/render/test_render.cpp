@@ -111,6 +111,51 @@ TEST(Renderer, BitIdenticalForAnyThreadCount) {
   set_log_level(LogLevel::Info);
 }
 
+TEST(Renderer, WavefrontBatchesGiveTheImageOfOnePathAtATime) {
+  // The path tracer traces batches of paths in waves (one Embree batch per bounce); each path
+  // draws and adds its terms in the order of the one-path loop, so the image, the variance and
+  // every counter are the same bits for any batch size: whole tiles, batches that split a
+  // pixel's samples (7), with the inline Sobol and the generic sampler interface, on a scene
+  // with glass, metal, textures and every kind of light and on the Cornell box.
+  set_log_level(LogLevel::Warn);
+  for (const std::string scene : {(testing::source_dir() / "configs/scenes/example.yaml").string(),
+                                  std::string("builtin:cornell_box")}) {
+    Fixture f = make_fixture(scene, {24, 20});
+    RenderContext ctx = f.ctx();
+    for (const char* sampler_type : {"sobol", "independent"}) {
+      auto sampler = create_sampler(yaml(std::string("type: ") + sampler_type + "\nspp: 6\n"));
+      auto integrator = create_integrator(yaml("type: path\nmax_depth: 6\n"));
+      ASSERT_TRUE(integrator->traces_batches());
+      RenderOptions o;
+      o.spp = 6;
+      o.progress = false;
+      std::vector<float> first, first_var;
+      IntegratorCounters c0;
+      for (int batch : {1, 7, 4096}) {
+        o.batch = batch;
+        RenderResult r = render(ctx, *integrator, *sampler, PixelFilter{}, o);
+        const std::vector<float> img = r.film.mean().values(), var = r.film.variance_of_mean().values();
+        if (batch == 1) {
+          first = img;
+          first_var = var;
+          c0 = r.counters;
+          continue;
+        }
+        EXPECT_EQ(img, first) << scene << " " << sampler_type << " batch " << batch;
+        EXPECT_EQ(var, first_var) << scene << " " << sampler_type << " batch " << batch;
+        EXPECT_EQ(r.counters.camera_rays, c0.camera_rays);
+        EXPECT_EQ(r.counters.secondary_rays, c0.secondary_rays);
+        EXPECT_EQ(r.counters.shadow_rays, c0.shadow_rays);
+        EXPECT_EQ(r.counters.bounces, c0.bounces);
+        EXPECT_EQ(r.counters.emitter_hits, c0.emitter_hits);
+        EXPECT_EQ(r.counters.refraction_events, c0.refraction_events);
+        EXPECT_EQ(r.counters.rr_terminated, c0.rr_terminated);
+      }
+    }
+  }
+  set_log_level(LogLevel::Info);
+}
+
 TEST(Renderer, TimeBudgetStopsAfterAPass) {
   Fixture f = make_fixture("builtin:cornell_box", {16, 16});
   RenderContext ctx = f.ctx();

@@ -93,49 +93,41 @@ RenderResult render(const RenderContext& ctx, Integrator& integrator, const Samp
         const int x0 = static_cast<int>(tile % tiles_x) * ts,
                   y0 = static_cast<int>(tile / tiles_x) * ts;
         const int x1 = std::min(res.x, x0 + ts), y1 = std::min(res.y, y0 + ts);
-        if (batched) {
-          // The tile's pixel samples in batches, in the order of the loop below (pixel by
-          // pixel, samples in order), so the film adds them in the same order.
-          BatchScratch& b = batches[static_cast<size_t>(thread)];
-          auto flush = [&] {
-            const size_t n = b.rays.size();
-            integrator.li_batch(b.rays, std::span<Sampler* const>(b.samplers.data(), n), ctx, c,
-                                std::span<LiSample>(b.out.data(), n));
-            for (size_t k = 0; k < n; ++k)
-              result.film.add_sample(b.pixels[k].x, b.pixels[k].y, b.out[k].value, b.out[k].alpha, fs);
-            b.rays.clear();
-            b.pixels.clear();
-          };
-          for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x)
-              for (int i = first; i < first + count; ++i) {
-                Sampler& ps = *b.samplers[b.rays.size()];
-                ps.start_pixel_sample({x, y}, i);
-                Vec2f offset = filter.sample(ps.get_pixel_2d());
-                Vec2f p_film(static_cast<float>(x) + 0.5f + offset.x,
-                             static_cast<float>(y) + 0.5f + offset.y);
-                Ray camera_ray = ctx.camera.generate_ray(p_film);
-                if (aovs) aovs->add(x, y, i, camera_ray, ctx, aov_stats);
-                b.rays.push_back(camera_ray);
-                b.pixels.push_back({x, y});
-                if (b.rays.size() == batch) flush();
-              }
-          if (!b.rays.empty()) flush();
-          bar.update(static_cast<int64_t>(x1 - x0) * (y1 - y0) * count);
-          continue;
-        }
+        // One pixel sample's camera ray (and its AOVs), drawn from `ps` started for it.
+        auto camera_sample = [&](Sampler& ps, int x, int y, int i) {
+          ps.start_pixel_sample({x, y}, i);
+          Vec2f offset = filter.sample(ps.get_pixel_2d());
+          Vec2f p_film(static_cast<float>(x) + 0.5f + offset.x,
+                       static_cast<float>(y) + 0.5f + offset.y);
+          Ray camera_ray = ctx.camera.generate_ray(p_film);
+          if (aovs) aovs->add(x, y, i, camera_ray, ctx, aov_stats);
+          return camera_ray;
+        };
+        // In batches, the tile's pixel samples are collected in the same order (pixel by
+        // pixel, samples in order), each with its own sampler, and the film adds them in it.
+        BatchScratch* b = batched ? &batches[static_cast<size_t>(thread)] : nullptr;
+        auto flush = [&] {
+          const size_t n = b->rays.size();
+          integrator.li_batch(b->rays, std::span<Sampler* const>(b->samplers.data(), n), ctx, c,
+                              std::span<LiSample>(b->out.data(), n));
+          for (size_t k = 0; k < n; ++k)
+            result.film.add_sample(b->pixels[k].x, b->pixels[k].y, b->out[k].value, b->out[k].alpha, fs);
+          b->rays.clear();
+          b->pixels.clear();
+        };
         for (int y = y0; y < y1; ++y)
           for (int x = x0; x < x1; ++x)
             for (int i = first; i < first + count; ++i) {
-              s.start_pixel_sample({x, y}, i);
-              Vec2f offset = filter.sample(s.get_pixel_2d());
-              Vec2f p_film(static_cast<float>(x) + 0.5f + offset.x,
-                           static_cast<float>(y) + 0.5f + offset.y);
-              Ray camera_ray = ctx.camera.generate_ray(p_film);
-              if (aovs) aovs->add(x, y, i, camera_ray, ctx, aov_stats);
-              LiSample li = integrator.li(camera_ray, s, ctx, c);
-              result.film.add_sample(x, y, li.value, li.alpha, fs);
+              if (b) {
+                b->rays.push_back(camera_sample(*b->samplers[b->rays.size()], x, y, i));
+                b->pixels.push_back({x, y});
+                if (b->rays.size() == batch) flush();
+              } else {
+                LiSample li = integrator.li(camera_sample(s, x, y, i), s, ctx, c);
+                result.film.add_sample(x, y, li.value, li.alpha, fs);
+              }
             }
+        if (b && !b->rays.empty()) flush();
         bar.update(static_cast<int64_t>(x1 - x0) * (y1 - y0) * count);
       }
       // Embree and the lights buffer their counts per thread; publish them while on this thread.

@@ -38,7 +38,7 @@ Config yaml(const std::string& text) {
 
 RenderTiming time_render(const Scene& scene, const EmbreeScene& accel, const LightSet& lights,
                          const Camera& camera, const std::string& integrator_yaml,
-                         const PathTracerBenchOptions& o) {
+                         const PathTracerBenchOptions& o, int batch = RenderOptions{}.batch) {
   RenderTiming t;
   t.seconds = t.cpu_seconds = 1e30;
   for (int rep = 0; rep < std::max(1, o.repetitions); ++rep) {
@@ -47,6 +47,7 @@ RenderTiming time_render(const Scene& scene, const EmbreeScene& accel, const Lig
     RenderOptions ro;
     ro.spp = o.spp;
     ro.progress = false;
+    ro.batch = batch;
     RenderContext ctx{scene, accel, camera, &lights};
     const double cpu0 = process_cpu_seconds();
     RenderResult r = render(ctx, *integrator, *sampler, PixelFilter{}, ro);
@@ -92,6 +93,7 @@ int run_pathtracer_bench(const PathTracerBenchOptions& o) {
     all_on += (i ? ", " : "") + effect_names()[i] + ": true";
   all_on += "}\n";
   RenderTiming forced = time_render(scene, accel, lights, camera, all_on, o);
+  RenderTiming one_path = time_render(scene, accel, lights, camera, pt, o, /*batch=*/1);
   auto line = [&](const char* what, const RenderTiming& t) {
     std::printf("  %-24s %7.3f s  %7.3f Mpaths/s  %7.2f Mrays/s   effects: %s\n", what, t.seconds,
                 static_cast<double>(t.paths) / t.seconds * 1e-6,
@@ -100,8 +102,11 @@ int run_pathtracer_bench(const PathTracerBenchOptions& o) {
   std::printf("path tracer:\n");
   line("effects from analysis", analyzed);
   line("every effect forced on", forced);
-  std::printf("  time saved by simulating only the needed effects: %.1f%%\n\n",
+  line("one path at a time", one_path);
+  std::printf("  time saved by simulating only the needed effects: %.1f%%\n",
               100.0 * (forced.seconds - analyzed.seconds) / forced.seconds);
+  std::printf("  rays/s of the wavefront (batches of %d paths) over one path at a time: %.2fx\n\n",
+              RenderOptions{}.batch, one_path.seconds / analyzed.seconds);
 
   // 2. Raw Embree on the recorded ray distribution (one spp traced on one thread).
   RayLog log;

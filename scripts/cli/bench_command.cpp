@@ -120,7 +120,7 @@ void register_bench_command(CommandRegistry& r) {
         "  --quick           a smaller run (128 x 128, 100k triangles, 2 repetitions)\n\n"
         "pathtracer: the path tracer on SPEC (default builtin:cornell_box) at N x N (512) with\n"
         "--spp (64) and --max-depth (8) on --threads (2): paths/s and rays/s; the time the\n"
-        "effect analysis saves; raw Embree throughput on the path tracer's recorded rays and the\n"
+        "effect analysis saves; the wavefront against one path at a time; raw Embree throughput on the path tracer's recorded rays and the\n"
         "ratio (goal >= 0.6); and Embree's tutorial `pathtracer` (embree-tools) on the scene\n"
         "exported as OBJ with a point light in place of the area light, time per sample per "
         "pixel.\n\n"

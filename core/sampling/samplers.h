@@ -110,6 +110,14 @@ class SobolSampler final : public Sampler {
   std::unique_ptr<Sampler> clone() const override;
   std::string to_string() const override;
 
+  /// Draws ahead without moving the dimension counter: what get_1d() / get_2d() would return
+  /// at `dimension` (the wavefront path tracer draws a whole bounce for a batch of paths at
+  /// once, independent chains the CPU overlaps, then skips the counter past them).
+  float sample_1d_at(int dimension) const;
+  Vec2f sample_2d_at(int dimension) const { return sample_2d(dimension); }
+  int dimension() const { return m_dimension; }
+  void skip_dimensions(int n) { m_dimension += n; }
+
  private:
   /// The seed of one dimension of one pixel sample: one mix of the pixel's hash.
   static uint64_t dimension_seed(uint64_t pixel_hash, int dimension) {
@@ -150,12 +158,16 @@ inline uint32_t SobolSampler::shuffled_index(uint64_t dimension_seed) const {
                              static_cast<uint32_t>(m_config.spp), dimension_seed);
 }
 
-inline float SobolSampler::get_1d() {
+inline float SobolSampler::sample_1d_at(int dimension) const {
   // Shuffle which of the first spp points this sample gets, then scramble the point.
-  const uint64_t h = dimension_seed(m_pixel_hash, m_dimension++);
+  const uint64_t h = dimension_seed(m_pixel_hash, dimension);
   const uint32_t index = shuffled_index(h);
   return fixed_to_float(
       reverse_bits(fast_owen_scramble_reversed(index, fast_owen_key(h ^ kSeedX))));
+}
+
+inline float SobolSampler::get_1d() {
+  return sample_1d_at(m_dimension++);
 }
 
 inline Vec2f SobolSampler::sample_2d(int dimension) const {

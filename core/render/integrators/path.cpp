@@ -18,6 +18,7 @@
 #include <cmath>
 #include <optional>
 #include <span>
+#include <type_traits>
 #include <typeinfo>
 
 #include "core/accel/embree_scene.h"
@@ -269,6 +270,23 @@ LiSample path_li(const PathOptions& o, const MaterialBxdfs& bxdfs, const Ray& ca
   return {s.L, s.alpha};
 }
 
+/// The draws of one bounce, made ahead (see path_li_batch): get_1d() and get_2d() hand them
+/// out in the order path_bounce asks for them.
+struct PredrawnSampler {
+  const float* values;
+  float get_1d() { return *values++; }
+  Vec2f get_2d() {
+    const Vec2f v(values[0], values[1]);
+    values += 2;
+    return v;
+  }
+};
+
+/// Dimensions one bounce of a path that goes on draws: light choice (1) and point (2) when the
+/// scene has lights, BSDF lobe (1) and direction (2), Russian roulette (1).
+template <uint32_t F>
+constexpr int kBounceDimensions = (F & (kArea | kDelta | kEnv)) != 0 ? 7 : 4;
+
 /// Per-thread buffers of the wavefront, reused across batches.
 struct WavefrontScratch {
   std::vector<PathState> paths;
@@ -278,8 +296,42 @@ struct WavefrontScratch {
   std::vector<uint32_t> shadow_owner;
   std::vector<Rgb> shadow_contribution;
   std::vector<uint8_t> occluded;
+  std::vector<float> draws;  ///< kBounceDimensions values per live path (sobol)
 };
 thread_local WavefrontScratch t_wavefront;
+
+/// The bounce's draws of every live path, in path_bounce's order (1D, 2D, 1D, 2D, 1D with
+/// lights; 1D, 2D, 1D without): one loop of independent hash chains instead of draws spread
+/// through the shading code, each waiting on the last.
+template <uint32_t F>
+void predraw_bounce(std::span<const uint32_t> active, std::span<Sampler* const> samplers,
+                    std::vector<float>& draws) {
+  constexpr int K = kBounceDimensions<F>;
+  draws.resize(active.size() * K);
+  float* out = draws.data();
+  for (const uint32_t i : active) {
+    const SobolSampler& sp = static_cast<const SobolSampler&>(*samplers[i]);
+    const int d = sp.dimension();
+    if constexpr (K == 7) {
+      out[0] = sp.sample_1d_at(d);
+      const Vec2f a = sp.sample_2d_at(d + 1);
+      out[1] = a.x;
+      out[2] = a.y;
+      out[3] = sp.sample_1d_at(d + 3);
+      const Vec2f b = sp.sample_2d_at(d + 4);
+      out[4] = b.x;
+      out[5] = b.y;
+      out[6] = sp.sample_1d_at(d + 6);
+    } else {
+      out[0] = sp.sample_1d_at(d);
+      const Vec2f b = sp.sample_2d_at(d + 1);
+      out[1] = b.x;
+      out[2] = b.y;
+      out[3] = sp.sample_1d_at(d + 3);
+    }
+    out += K;
+  }
+}
 
 /// A batch of camera paths traced in waves: every live path's ray of one bounce goes to Embree
 /// as one batch (coherent for the camera rays), then every path shades its hit, then the
@@ -309,11 +361,22 @@ void path_li_batch(const PathOptions& o, const MaterialBxdfs& bxdfs, std::span<c
     w.shadow_rays.clear();
     w.shadow_owner.clear();
     w.shadow_contribution.clear();
+    constexpr bool kPredraw = std::is_same_v<SamplerT, SobolSampler>;
+    if constexpr (kPredraw) predraw_bounce<F>(w.active, samplers, w.draws);
     for (size_t k = 0; k < m; ++k) {
       const uint32_t i = w.active[k];
       std::optional<ShadowTest> shadow;
-      const bool more = path_bounce<F>(o, bxdfs, w.paths[i], w.hits[k], static_cast<SamplerT&>(*samplers[i]),
-                                       ctx, counters, shadow);
+      bool more;
+      if constexpr (kPredraw) {
+        // A path that goes on has used exactly this bounce's dimensions; one that ended
+        // draws no more.
+        PredrawnSampler pre{w.draws.data() + k * kBounceDimensions<F>};
+        more = path_bounce<F>(o, bxdfs, w.paths[i], w.hits[k], pre, ctx, counters, shadow);
+        static_cast<SobolSampler&>(*samplers[i]).skip_dimensions(kBounceDimensions<F>);
+      } else {
+        more = path_bounce<F>(o, bxdfs, w.paths[i], w.hits[k], static_cast<SamplerT&>(*samplers[i]),
+                              ctx, counters, shadow);
+      }
       if (shadow) {
         w.shadow_rays.push_back(shadow->ray);
         w.shadow_owner.push_back(i);

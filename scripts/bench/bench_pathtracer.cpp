@@ -36,31 +36,48 @@ Config yaml(const std::string& text) {
   return Config::parse(text, "<bench>", "");
 }
 
+/// One timed render of the path tracer configured by `integrator_yaml`.
 RenderTiming time_render(const Scene& scene, const EmbreeScene& accel, const LightSet& lights,
                          const Camera& camera, const std::string& integrator_yaml,
-                         const PathTracerBenchOptions& o, int batch = RenderOptions{}.batch) {
+                         const PathTracerBenchOptions& o, int batch) {
+  auto integrator = create_integrator(yaml(integrator_yaml));
+  auto sampler = create_sampler(yaml(format("type: sobol\nspp: {}\n", o.spp)));
+  RenderOptions ro;
+  ro.spp = o.spp;
+  ro.progress = false;
+  ro.batch = batch;
+  RenderContext ctx{scene, accel, camera, &lights};
+  const double cpu0 = process_cpu_seconds();
+  RenderResult r = render(ctx, *integrator, *sampler, PixelFilter{}, ro);
   RenderTiming t;
-  t.seconds = t.cpu_seconds = 1e30;
-  for (int rep = 0; rep < std::max(1, o.repetitions); ++rep) {
-    auto integrator = create_integrator(yaml(integrator_yaml));
-    auto sampler = create_sampler(yaml(format("type: sobol\nspp: {}\n", o.spp)));
-    RenderOptions ro;
-    ro.spp = o.spp;
-    ro.progress = false;
-    ro.batch = batch;
-    RenderContext ctx{scene, accel, camera, &lights};
-    const double cpu0 = process_cpu_seconds();
-    RenderResult r = render(ctx, *integrator, *sampler, PixelFilter{}, ro);
-    // Includes prepare() and the tile loop's set-up, which are negligible next to the render.
-    t.cpu_seconds = std::min(t.cpu_seconds, process_cpu_seconds() - cpu0);
-    if (r.seconds < t.seconds) {
-      t.seconds = r.seconds;
-      t.paths = r.counters.camera_rays;
-      t.rays = r.counters.camera_rays + r.counters.secondary_rays;
-      t.effects = integrator->effects() ? integrator->effects()->to_string() : "";
-    }
-  }
+  // Includes prepare() and the tile loop's set-up, which are negligible next to the render.
+  t.cpu_seconds = process_cpu_seconds() - cpu0;
+  t.seconds = r.seconds;
+  t.paths = r.counters.camera_rays;
+  t.rays = r.counters.camera_rays + r.counters.secondary_rays;
+  t.effects = integrator->effects() ? integrator->effects()->to_string() : "";
   return t;
+}
+
+/// The best of `repetitions` renders of each configuration, taken in turns (A B C A B C ...)
+/// so that a change in the machine's load hits every configuration alike.
+std::vector<RenderTiming> time_renders(const Scene& scene, const EmbreeScene& accel,
+                                       const LightSet& lights, const Camera& camera,
+                                       const std::vector<std::pair<std::string, int>>& configs,
+                                       const PathTracerBenchOptions& o) {
+  std::vector<RenderTiming> best(configs.size());
+  for (RenderTiming& b : best) b.seconds = b.cpu_seconds = 1e30;
+  for (int rep = 0; rep < std::max(1, o.repetitions); ++rep)
+    for (size_t c = 0; c < configs.size(); ++c) {
+      RenderTiming t = time_render(scene, accel, lights, camera, configs[c].first, o, configs[c].second);
+      best[c].cpu_seconds = std::min(best[c].cpu_seconds, t.cpu_seconds);
+      if (t.seconds < best[c].seconds) {
+        const double cpu = best[c].cpu_seconds;
+        best[c] = t;
+        best[c].cpu_seconds = cpu;
+      }
+    }
+  return best;
 }
 
 /// Runs a command, returns its wall time in seconds (or a negative value when it failed).
@@ -82,18 +99,21 @@ int run_pathtracer_bench(const PathTracerBenchOptions& o) {
   Camera camera(scene.cameras.at(0), {o.width, o.height});
   const std::string pt = format("type: path\nmax_depth: {}\n", o.max_depth);
 
-  std::printf("path tracer benchmark: %s, %dx%d, %d spp, max_depth %d, %d threads (best of %d)\n",
+  std::printf("path tracer benchmark: %s, %dx%d, %d spp, max_depth %d, %d threads (best of %d,"
+              " configurations in turns)\n",
               o.scene.c_str(), o.width, o.height, o.spp, o.max_depth, num_threads(), o.repetitions);
   std::printf("(wall-clock figures depend on the machine's load)\n\n");
 
-  // 1. The path tracer, with the effect analysis and with every effect forced on.
-  RenderTiming analyzed = time_render(scene, accel, lights, camera, pt, o);
+  // 1. The path tracer with the effect analysis, with every effect forced on, and one path at a
+  //    time instead of the wavefront.
   std::string all_on = pt + "effects: {";
   for (size_t i = 0; i < effect_names().size(); ++i)
     all_on += (i ? ", " : "") + effect_names()[i] + ": true";
   all_on += "}\n";
-  RenderTiming forced = time_render(scene, accel, lights, camera, all_on, o);
-  RenderTiming one_path = time_render(scene, accel, lights, camera, pt, o, /*batch=*/1);
+  const int wavefront = RenderOptions{}.batch;
+  const std::vector<RenderTiming> timings = time_renders(
+      scene, accel, lights, camera, {{pt, wavefront}, {all_on, wavefront}, {pt, 1}}, o);
+  const RenderTiming &analyzed = timings[0], &forced = timings[1], &one_path = timings[2];
   auto line = [&](const char* what, const RenderTiming& t) {
     std::printf("  %-24s %7.3f s  %7.3f Mpaths/s  %7.2f Mrays/s   effects: %s\n", what, t.seconds,
                 static_cast<double>(t.paths) / t.seconds * 1e-6,
@@ -207,7 +227,8 @@ int run_pathtracer_bench(const PathTracerBenchOptions& o) {
     double tn = time_command(base + format(" --spp {} -o ", o.spp) + (dir / "many.ppm").string());
     EmbreeScene point_accel(point_scene);
     LightSet point_lights(point_scene);
-    RenderTiming ours_point = time_render(point_scene, point_accel, point_lights, camera, pt, o);
+    RenderTiming ours_point =
+        time_renders(point_scene, point_accel, point_lights, camera, {{pt, RenderOptions{}.batch}}, o)[0];
     const double pixels_spp = static_cast<double>(o.width) * o.height * o.spp;
     std::printf(
         "Embree's tutorial path tracer (%s, OBJ export, point light, max path length %d):\n",

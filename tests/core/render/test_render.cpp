@@ -122,9 +122,16 @@ TEST(Renderer, WavefrontBatchesGiveTheImageOfOnePathAtATime) {
                                   std::string("builtin:cornell_box")}) {
     Fixture f = make_fixture(scene, {24, 20});
     RenderContext ctx = f.ctx();
-    for (const char* sampler_type : {"sobol", "independent"}) {
-      auto sampler = create_sampler(yaml(std::string("type: ") + sampler_type + "\nspp: 6\n"));
-      auto integrator = create_integrator(yaml("type: path\nmax_depth: 6\n"));
+    // The last case turns the lights off: the specialization that draws no light samples
+    // (4 dimensions per bounce instead of 7), seen through the counters.
+    for (const auto& [sampler_type, integrator_yaml] :
+         std::vector<std::pair<std::string, std::string>>{
+             {"sobol", "type: path\nmax_depth: 6\n"},
+             {"independent", "type: path\nmax_depth: 6\n"},
+             {"sobol", "type: path\nmax_depth: 6\neffects: {area_lights: false, delta_lights: false,"
+                       " environment: false}\n"}}) {
+      auto sampler = create_sampler(yaml("type: " + sampler_type + "\nspp: 6\n"));
+      auto integrator = create_integrator(yaml(integrator_yaml));
       ASSERT_TRUE(integrator->traces_batches());
       RenderOptions o;
       o.spp = 6;
@@ -141,7 +148,7 @@ TEST(Renderer, WavefrontBatchesGiveTheImageOfOnePathAtATime) {
           c0 = r.counters;
           continue;
         }
-        EXPECT_EQ(img, first) << scene << " " << sampler_type << " batch " << batch;
+        EXPECT_EQ(img, first) << scene << " " << sampler_type << " " << integrator_yaml << " batch " << batch;
         EXPECT_EQ(var, first_var) << scene << " " << sampler_type << " batch " << batch;
         EXPECT_EQ(r.counters.camera_rays, c0.camera_rays);
         EXPECT_EQ(r.counters.secondary_rays, c0.secondary_rays);
@@ -150,7 +157,9 @@ TEST(Renderer, WavefrontBatchesGiveTheImageOfOnePathAtATime) {
         EXPECT_EQ(r.counters.emitter_hits, c0.emitter_hits);
         EXPECT_EQ(r.counters.refraction_events, c0.refraction_events);
         EXPECT_EQ(r.counters.rr_terminated, c0.rr_terminated);
+        EXPECT_EQ(r.counters.bsdf_failures, c0.bsdf_failures);
       }
+      EXPECT_GT(c0.rr_terminated, 0) << "paths long enough for Russian roulette";
     }
   }
   set_log_level(LogLevel::Info);

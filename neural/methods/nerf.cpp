@@ -269,14 +269,15 @@ class Nerf final : public Method {
       WriteOptions raw;
       raw.ldr_encoding = LdrEncoding::Raw;
       const fs::path dir = out_dir / "views";
+      const Image error = nrlab::error_map(r.color, f.rgb).image;
       write_image(dir / (name + ".png"), r.color, raw);
-      write_image(dir / (name + "_error.png"), nrlab::error_map(r.color, f.rgb).image);
+      write_image(dir / (name + "_error.png"), error);
       write_image(dir / (name + "_depth.exr"), r.depth);
       write_image(dir / (name + "_depth.png"), depth_picture(r.depth, r.opacity));
       if (v == 0) {
         write_image(out_dir / "reconstruction.png", r.color, raw);
         write_image(out_dir / "reference.png", f.rgb, raw);
-        write_image(out_dir / "error_map.png", nrlab::error_map(r.color, f.rgb).image);
+        write_image(out_dir / "error_map.png", error);
         write_image(out_dir / "depth.exr", r.depth);
         out.files = {{"reconstruction", "reconstruction.png"}, {"reference", "reference.png"},
                      {"error_map", "error_map.png"}, {"depth", "depth.exr"}};

@@ -1,6 +1,7 @@
 #include "neural/nerf/occupancy_grid.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "core/base/check.h"
@@ -38,8 +39,9 @@ bool OccupancyGrid::occupied_at(const Vec3f& p) const {
 }
 
 int64_t OccupancyGrid::occupied_count() const {
+  // Bits past the last cell are never set: count whole words (NeRF logs this every step).
   int64_t n = 0;
-  for (size_t i = 0; i < m_density.size(); ++i) n += (m_bits[i >> 6] >> (i & 63)) & 1;
+  for (uint64_t word : m_bits) n += std::popcount(word);
   return n;
 }
 

@@ -46,10 +46,9 @@ float erf_inv(float x) {
   return p * x;
 }
 
-// Gaussian truncated to [-r, r] by inverting its CDF.
-float sample_gaussian(float u, float sigma, float r) {
-  // The truncated CDF spans [-b, b] in erf space (erf is odd).
-  float b = std::erf(r / (sigma * std::sqrt(2.f)));
+// Gaussian truncated to [-r, r] by inverting its CDF; b = erf(r / (sigma sqrt 2)) bounds the
+// truncated CDF in erf space (erf is odd).
+float sample_gaussian(float u, float sigma, float r, float b) {
   float e = b * (2.f * u - 1.f);
   return clamp(sigma * std::sqrt(2.f) * erf_inv(e), -r, r);
 }
@@ -71,40 +70,46 @@ float pdf_1d(PixelFilter::Type type, float x, float r, float sigma) {
 
 }  // namespace
 
+PixelFilter::PixelFilter(Type type, float radius, float sigma)
+    : m_type(type), m_radius(radius), m_sigma(sigma) {
+  if (type == Type::Gaussian) m_erf_bound = std::erf(radius / (sigma * std::sqrt(2.f)));
+}
+
 Vec2f PixelFilter::sample(const Vec2f& u) const {
-  switch (type) {
+  switch (m_type) {
     case Type::Box:
-      return {(2.f * u.x - 1.f) * radius, (2.f * u.y - 1.f) * radius};
+      return {(2.f * u.x - 1.f) * m_radius, (2.f * u.y - 1.f) * m_radius};
     case Type::Tent:
-      return {sample_tent(u.x, radius), sample_tent(u.y, radius)};
+      return {sample_tent(u.x, m_radius), sample_tent(u.y, m_radius)};
     case Type::Gaussian:
-      return {sample_gaussian(u.x, sigma, radius), sample_gaussian(u.y, sigma, radius)};
+      return {sample_gaussian(u.x, m_sigma, m_radius, m_erf_bound),
+              sample_gaussian(u.y, m_sigma, m_radius, m_erf_bound)};
   }
   return {0, 0};
 }
 
 float PixelFilter::pdf(const Vec2f& o) const {
-  return pdf_1d(type, o.x, radius, sigma) * pdf_1d(type, o.y, radius, sigma);
+  return pdf_1d(m_type, o.x, m_radius, m_sigma) * pdf_1d(m_type, o.y, m_radius, m_sigma);
 }
 
 PixelFilter PixelFilter::from_config(const Config& film) {
-  PixelFilter f;
-  std::string type = film.get_choice("filter", "box", {"box", "tent", "gaussian"});
-  f.type = type == "box" ? Type::Box : (type == "tent" ? Type::Tent : Type::Gaussian);
-  float default_radius = f.type == Type::Box ? 0.5f : (f.type == Type::Tent ? 1.f : 1.5f);
-  f.radius = film.get<float>("filter_radius", default_radius);
-  if (!(f.radius > 0.f) || !std::isfinite(f.radius))
+  std::string name = film.get_choice("filter", "box", {"box", "tent", "gaussian"});
+  const Type type = name == "box" ? Type::Box : (name == "tent" ? Type::Tent : Type::Gaussian);
+  float default_radius = type == Type::Box ? 0.5f : (type == Type::Tent ? 1.f : 1.5f);
+  const float radius = film.get<float>("filter_radius", default_radius);
+  if (!(radius > 0.f) || !std::isfinite(radius))
     film.fail("filter_radius", "must be a positive number of pixels");
-  if (f.type == Type::Gaussian) {
-    f.sigma = film.get<float>("filter_sigma", 0.5f);
-    if (!(f.sigma > 0.f) || !std::isfinite(f.sigma)) film.fail("filter_sigma", "must be positive");
+  float sigma = 0.5f;
+  if (type == Type::Gaussian) {
+    sigma = film.get<float>("filter_sigma", 0.5f);
+    if (!(sigma > 0.f) || !std::isfinite(sigma)) film.fail("filter_sigma", "must be positive");
   }
-  return f;
+  return PixelFilter(type, radius, sigma);
 }
 
 std::string PixelFilter::to_string() const {
   const char* names[] = {"box", "tent", "gaussian"};
-  return format("PixelFilter({}, radius {})", names[static_cast<int>(type)], radius);
+  return format("PixelFilter({}, radius {})", names[static_cast<int>(m_type)], m_radius);
 }
 
 }  // namespace nrlab

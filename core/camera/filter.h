@@ -12,11 +12,17 @@ namespace nrlab {
 
 class Config;
 
-struct PixelFilter {
+class PixelFilter {
+ public:
   enum class Type { Box, Tent, Gaussian };
-  Type type = Type::Box;
-  float radius = 0.5f;  ///< support half-width in pixels
-  float sigma = 0.5f;   ///< Gaussian standard deviation in pixels
+
+  /// `radius`: support half-width in pixels; `sigma`: the Gaussian's standard deviation in
+  /// pixels (ignored by the others).
+  explicit PixelFilter(Type type = Type::Box, float radius = 0.5f, float sigma = 0.5f);
+
+  Type type() const { return m_type; }
+  float radius() const { return m_radius; }
+  float sigma() const { return m_sigma; }
 
   /// Offset from the pixel centre for a uniform sample u in [0,1)^2, distributed as the filter.
   Vec2f sample(const Vec2f& u) const;
@@ -26,6 +32,13 @@ struct PixelFilter {
   /// Reads `filter` (box | tent | gaussian), `filter_radius` and `filter_sigma`.
   static PixelFilter from_config(const Config& film);
   std::string to_string() const;
+
+ private:
+  Type m_type;
+  float m_radius, m_sigma;
+  /// Gaussian: erf(radius / (sigma sqrt 2)), the truncated CDF's bound in erf space, computed
+  /// once rather than per camera sample.
+  float m_erf_bound = 1.f;
 };
 
 }  // namespace nrlab

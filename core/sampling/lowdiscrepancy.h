@@ -77,8 +77,13 @@ inline uint32_t fast_owen_scramble_reversed(uint32_t v, uint32_t key) {
   v ^= v * 0x53a22864u;
   return v;
 }
+/// The scramble of a fraction in the usual bit order with a ready 32-bit key (the sobol
+/// sampler derives its keys from one hash per dimension).
+inline uint32_t fast_owen_scramble_keyed(uint32_t v, uint32_t key) {
+  return reverse_bits(fast_owen_scramble_reversed(reverse_bits(v), key));
+}
 inline uint32_t fast_owen_scramble_base2(uint32_t v, uint64_t seed) {
-  return reverse_bits(fast_owen_scramble_reversed(reverse_bits(v), fast_owen_key(seed)));
+  return fast_owen_scramble_keyed(v, fast_owen_key(seed));
 }
 
 /// Dimension 0 (van der Corput) and dimension 1 of the Sobol sequence as 32-bit fractions.
@@ -122,12 +127,16 @@ inline uint32_t sobol_dim1_bits_reversed(uint32_t index) {
          t[3][index >> 24];
 }
 
-/// Point `index` of Sobol dimension `dim` (0 or 1), Owen-scrambled with `seed`; in [0, 1).
+/// Point `index` of Sobol dimension `dim` (0 or 1), Owen-scrambled with `seed` (or with a
+/// ready scrambler key); in [0, 1).
 /// For each m, the points 0 .. 2^m - 1 of the two dimensions form a (0, m, 2)-net: every
 /// elementary interval of area 2^-m holds exactly one point, scrambled or not.
-inline float sobol_sample(uint32_t index, int dim, uint64_t seed) {
+inline float sobol_sample_keyed(uint32_t index, int dim, uint32_t key) {
   const uint32_t bits = dim == 0 ? sobol_dim0_bits(index) : sobol_dim1_bits(index);
-  return fixed_to_float(fast_owen_scramble_base2(bits, seed));
+  return fixed_to_float(fast_owen_scramble_keyed(bits, key));
+}
+inline float sobol_sample(uint32_t index, int dim, uint64_t seed) {
+  return sobol_sample_keyed(index, dim, fast_owen_key(seed));
 }
 
 /// The radical inverse of `index` in `base` (digits mirrored about the point), in [0, 1).

@@ -21,6 +21,7 @@
 #include "core/lights/light.h"
 #include "core/render/render_job.h"
 #include "core/run/run_dir.h"
+#include "core/sampling/samplers.h"
 #include "core/scene/load.h"
 #include "datasets/views/camera_paths.h"
 
@@ -136,9 +137,12 @@ DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const s
   RenderSetup setup = read_render_setup(cfg, name_in, [&] { o = read_dataset(cfg, name_in); });
   const Vec2i res = setup.resolution;
 
-  // The cache key: the resolved config (defaults included), the scene's bytes, nrlab's version.
-  const std::string identity =
-      cfg.to_yaml() + "\n--\n" + scene_identity(cfg) + "\n--\n" + build_info().version;
+  // The cache key: the resolved config (defaults included), the scene's bytes, nrlab's version
+  // and the revision of the samplers' sequences (a dataset rendered with other random numbers
+  // is not the one this build would render).
+  const std::string identity = cfg.to_yaml() + "\n--\n" + scene_identity(cfg) + "\n--\n" +
+                               build_info().version +
+                               format(" samplers r{}", kSamplerSequenceRevision);
   const std::string hash = format("{:016x}", fnv1a(identity));
   const fs::path dir =
       fs::absolute(out.empty() ? o.cache / (o.name + "-" + hash.substr(0, 12)) : out).lexically_normal();

@@ -271,13 +271,19 @@ LiSample path_li(const PathOptions& o, const MaterialBxdfs& bxdfs, const Ray& ca
 }
 
 /// The draws of one bounce, made ahead (see path_li_batch): get_1d() and get_2d() hand them
-/// out in the order path_bounce asks for them.
+/// out in the order path_bounce asks for them. The batch stores coordinate c of every path's
+/// draws together: this path's are `stride` apart.
 struct PredrawnSampler {
   const float* values;
-  float get_1d() { return *values++; }
+  size_t stride;
+  float get_1d() {
+    const float v = *values;
+    values += stride;
+    return v;
+  }
   Vec2f get_2d() {
-    const Vec2f v(values[0], values[1]);
-    values += 2;
+    const Vec2f v(values[0], values[stride]);
+    values += 2 * stride;
     return v;
   }
 };
@@ -296,41 +302,27 @@ struct WavefrontScratch {
   std::vector<uint32_t> shadow_owner;
   std::vector<Rgb> shadow_contribution;
   std::vector<uint8_t> occluded;
-  std::vector<float> draws;  ///< kBounceDimensions values per live path (sobol)
+  std::vector<float> draws;  ///< kBounceDimensions values per live path (sobol), by coordinate
 };
 thread_local WavefrontScratch t_wavefront;
 
-/// The bounce's draws of every live path, in path_bounce's order (1D, 2D, 1D, 2D, 1D with
-/// lights; 1D, 2D, 1D without): one loop of independent hash chains instead of draws spread
-/// through the shading code, each waiting on the last.
+/// The draws path_bounce makes, in its order: with lights a 1D draw (light choice), 2D (light
+/// point), 1D (BSDF lobe), 2D (direction), 1D (Russian roulette); without, the last three.
+constexpr std::array<int, 5> kBounceDrawsLights = {1, 2, 1, 2, 1};
+constexpr std::array<int, 3> kBounceDrawsNoLights = {1, 2, 1};
+
+/// The bounce's draws of every live path, made in one pass before shading (independent hash
+/// chains the CPU overlaps, eight paths per AVX-512 step) instead of one at a time inside the
+/// shading code, each waiting on the last. Coordinate c of live path k goes to
+/// draws[c * active.size() + k].
 template <uint32_t F>
 void predraw_bounce(std::span<const uint32_t> active, std::span<Sampler* const> samplers,
                     std::vector<float>& draws) {
-  constexpr int K = kBounceDimensions<F>;
-  draws.resize(active.size() * K);
-  float* out = draws.data();
-  for (const uint32_t i : active) {
-    const SobolSampler& sp = static_cast<const SobolSampler&>(*samplers[i]);
-    const int d = sp.dimension();
-    if constexpr (K == 7) {
-      out[0] = sp.sample_1d_at(d);
-      const Vec2f a = sp.sample_2d_at(d + 1);
-      out[1] = a.x;
-      out[2] = a.y;
-      out[3] = sp.sample_1d_at(d + 3);
-      const Vec2f b = sp.sample_2d_at(d + 4);
-      out[4] = b.x;
-      out[5] = b.y;
-      out[6] = sp.sample_1d_at(d + 6);
-    } else {
-      out[0] = sp.sample_1d_at(d);
-      const Vec2f b = sp.sample_2d_at(d + 1);
-      out[1] = b.x;
-      out[2] = b.y;
-      out[3] = sp.sample_1d_at(d + 3);
-    }
-    out += K;
-  }
+  draws.resize(active.size() * kBounceDimensions<F>);
+  if constexpr (kBounceDimensions<F> == 7)
+    SobolSampler::draw_ahead(samplers, active, kBounceDrawsLights, draws.data(), active.size());
+  else
+    SobolSampler::draw_ahead(samplers, active, kBounceDrawsNoLights, draws.data(), active.size());
 }
 
 /// A batch of camera paths traced in waves: every live path's ray of one bounce goes to Embree
@@ -370,7 +362,7 @@ void path_li_batch(const PathOptions& o, const MaterialBxdfs& bxdfs, std::span<c
       if constexpr (kPredraw) {
         // A path that goes on has used exactly this bounce's dimensions; one that ended
         // draws no more.
-        PredrawnSampler pre{w.draws.data() + k * kBounceDimensions<F>};
+        PredrawnSampler pre{w.draws.data() + k, m};
         more = path_bounce<F>(o, bxdfs, w.paths[i], w.hits[k], pre, ctx, counters, shadow);
         static_cast<SobolSampler&>(*samplers[i]).skip_dimensions(kBounceDimensions<F>);
       } else {

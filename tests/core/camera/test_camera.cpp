@@ -113,8 +113,8 @@ TEST(PixelFilter, SamplesFollowTheFilter) {
     std::uniform_real_distribution<float> u(0, 1);
     for (int i = 0; i < kN; ++i) {
       Vec2f o = f.sample({u(rng), u(rng)});
-      ASSERT_LE(std::fabs(o.x), f.radius + 1e-5f);
-      int b = std::min(kBins - 1, static_cast<int>((o.x + f.radius) / (2 * f.radius) * kBins));
+      ASSERT_LE(std::fabs(o.x), f.radius() + 1e-5f);
+      int b = std::min(kBins - 1, static_cast<int>((o.x + f.radius()) / (2 * f.radius()) * kBins));
       hist[static_cast<size_t>(b)]++;
     }
     for (int b = 0; b < kBins; ++b) {
@@ -123,15 +123,15 @@ TEST(PixelFilter, SamplesFollowTheFilter) {
       double mass = 0;
       const int kSub = 100;
       for (int s = 0; s < kSub; ++s) {
-        float x = -f.radius + (static_cast<float>(b) + (static_cast<float>(s) + 0.5f) / kSub) * 2 *
-                                  f.radius / kBins;
-        mass += f.pdf({x, 0}) / f.pdf({0, 0}) * (2 * f.radius / kBins / kSub);
+        float x = -f.radius() + (static_cast<float>(b) + (static_cast<float>(s) + 0.5f) / kSub) * 2 *
+                                  f.radius() / kBins;
+        mass += f.pdf({x, 0}) / f.pdf({0, 0}) * (2 * f.radius() / kBins / kSub);
       }
       // Normalize by the 1D integral of pdf(x,0)/pdf(0,0).
       double total = 0;
       for (int s = 0; s < 10000; ++s) {
-        float x = -f.radius + (static_cast<float>(s) + 0.5f) * 2 * f.radius / 10000;
-        total += f.pdf({x, 0}) / f.pdf({0, 0}) * (2 * f.radius / 10000);
+        float x = -f.radius() + (static_cast<float>(s) + 0.5f) * 2 * f.radius() / 10000;
+        total += f.pdf({x, 0}) / f.pdf({0, 0}) * (2 * f.radius() / 10000);
       }
       double expected = mass / total * kN;
       // 5 sigma of a binomial count: a false failure here has probability ~1e-5 over all bins.

@@ -273,27 +273,32 @@ struct ReferenceSobol {
     pixel_hash = hash(pixel, seed);
     index = static_cast<uint32_t>(i);
   }
-  uint64_t dimension_seed(int d) const {
+  /// One hash per draw; its halves and the high half of its product with an odd constant
+  /// are the keys.
+  uint64_t dimension_hash(int d) const {
     return mix_bits(pixel_hash ^ (static_cast<uint64_t>(d) * 0x9e3779b97f4a7c15ull));
+  }
+  static uint32_t key_x(uint64_t h) { return static_cast<uint32_t>(h >> 32); }
+  static uint32_t key_y(uint64_t h) {
+    return static_cast<uint32_t>((h * 0xd1342543de82ef95ull) >> 32);
   }
   uint32_t shuffled(uint64_t h) const {
     const auto n = static_cast<uint32_t>(spp);
     if (n == 1) return 0;
     if ((n & (n - 1)) == 0) {
       const int m = __builtin_ctz(n);
-      return fast_owen_scramble_base2(index << (32 - m), h) >> (32 - m);
+      return fast_owen_scramble_keyed(index << (32 - m), static_cast<uint32_t>(h)) >> (32 - m);
     }
     return permutation_element(index, n, h);
   }
   Vec2f sample_2d(int d) const {
-    const uint64_t h = dimension_seed(d);
+    const uint64_t h = dimension_hash(d);
     const uint32_t i = shuffled(h);
-    return {sobol_sample(i, 0, h ^ 0x5bd1e9955bd1e995ull),
-            sobol_sample(i, 1, h ^ 0xc2b2ae3d27d4eb4full)};
+    return {sobol_sample_keyed(i, 0, key_x(h)), sobol_sample_keyed(i, 1, key_y(h))};
   }
   float sample_1d(int d) const {
-    const uint64_t h = dimension_seed(d);
-    return sobol_sample(shuffled(h), 0, h ^ 0x5bd1e9955bd1e995ull);
+    const uint64_t h = dimension_hash(d);
+    return sobol_sample_keyed(shuffled(h), 0, key_x(h));
   }
 };
 
@@ -316,6 +321,55 @@ TEST(SobolSampler, MatchesItsDefinitionBitForBit) {
             ASSERT_EQ(q.y, q_ref.y) << "spp " << spp << " dimension " << d + 2;
           }
         }
+      }
+    }
+  }
+}
+
+TEST(SobolSampler, DrawsAheadForManySamplesAreItsOwnDraws) {
+  // The batched draws (eight lanes at a time with AVX-512) against get_1d/get_2d one sample at
+  // a time: every spp kind (1, powers of two, others), counts that leave a tail, and a batch
+  // whose samples are at different dimensions (the lanes then fall back).
+  const std::vector<int> pattern = {1, 2, 1, 2, 1};
+  for (int spp : {1, 2, 16, 1024, 6}) {
+    const SobolSampler prototype({spp, 3});
+    for (size_t n : {size_t{1}, size_t{8}, size_t{21}}) {
+      for (bool mixed : {false, true}) {
+        std::vector<std::unique_ptr<Sampler>> owned;
+        std::vector<Sampler*> samplers;
+        for (size_t k = 0; k < n; ++k) {
+          owned.push_back(prototype.clone());
+          owned.back()->start_pixel_sample({static_cast<int>(k * 37 % 512), static_cast<int>(k)},
+                                           static_cast<int>(k * 7 % static_cast<size_t>(spp)),
+                                           mixed && k % 3 == 1 ? 9 : 5);
+          samplers.push_back(owned.back().get());
+        }
+        // `which` picks the samplers and their order (here: all, reversed).
+        std::vector<uint32_t> which;
+        for (size_t k = n; k-- > 0;) which.push_back(static_cast<uint32_t>(k));
+        const size_t stride = which.size() + 3;
+        std::vector<float> out(7 * stride, -1.f);
+        SobolSampler::draw_ahead(samplers, which, pattern, out.data(), stride);
+        for (size_t k = 0; k < which.size(); ++k) {
+          // The pattern's draws (1D, 2D, 1D, 2D, 1D) on a clone, one at a time.
+          std::unique_ptr<Sampler> t = samplers[which[k]]->clone();
+          float want[7];
+          want[0] = t->get_1d();
+          Vec2f a = t->get_2d();
+          want[1] = a.x;
+          want[2] = a.y;
+          want[3] = t->get_1d();
+          Vec2f b = t->get_2d();
+          want[4] = b.x;
+          want[5] = b.y;
+          want[6] = t->get_1d();
+          for (size_t c = 0; c < 7; ++c)
+            ASSERT_EQ(out[c * stride + k], want[c])
+                << "spp " << spp << " n " << n << " mixed " << mixed << " k " << k << " c " << c;
+        }
+        // Nothing past each coordinate's row of `which.size()` values is written.
+        for (size_t c = 0; c < 7; ++c)
+          for (size_t k = which.size(); k < stride; ++k) ASSERT_EQ(out[c * stride + k], -1.f);
       }
     }
   }

@@ -180,35 +180,27 @@ void EmbreeScene::intersect(std::span<const Ray> rays, std::span<std::optional<H
             alignas(64) int valid[16];
             alignas(64) RTCRayHit16 p;
             for (int j = 0; j < 16; ++j) {
-              valid[j] = 0;
-              // Inactive lanes still hold a harmless ray.
-              p.ray.org_x[j] = p.ray.org_y[j] = p.ray.org_z[j] = 0.f;
-              p.ray.dir_x[j] = p.ray.dir_y[j] = 0.f;
-              p.ray.dir_z[j] = 1.f;
-              p.ray.tnear[j] = 0.f;
-              p.ray.tfar[j] = -1.f;
+              // Every lane's fields are set; a lane without a traceable ray holds a harmless
+              // one and stays masked off.
+              const Ray* r = j < n ? &rays[static_cast<size_t>(g + j)] : nullptr;
+              if (r) hits[static_cast<size_t>(g + j)].reset();
+              const bool ok = r && ray_is_traceable(*r);
+              if (r && !ok) ++invalid;
+              valid[j] = ok ? -1 : 0;
+              p.ray.org_x[j] = ok ? r->o.x : 0.f;
+              p.ray.org_y[j] = ok ? r->o.y : 0.f;
+              p.ray.org_z[j] = ok ? r->o.z : 0.f;
+              p.ray.dir_x[j] = ok ? r->d.x : 0.f;
+              p.ray.dir_y[j] = ok ? r->d.y : 0.f;
+              p.ray.dir_z[j] = ok ? r->d.z : 1.f;
+              p.ray.tnear[j] = ok ? r->tmin : 0.f;
+              p.ray.tfar[j] = ok ? r->tmax : -1.f;
               p.ray.time[j] = 0.f;
               p.ray.mask[j] = ~0u;
               p.ray.id[j] = 0;
               p.ray.flags[j] = 0;
               p.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
               p.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
-              if (j >= n) continue;
-              const Ray& r = rays[static_cast<size_t>(g + j)];
-              hits[static_cast<size_t>(g + j)].reset();
-              if (!ray_is_traceable(r)) {
-                ++invalid;
-                continue;
-              }
-              valid[j] = -1;
-              p.ray.org_x[j] = r.o.x;
-              p.ray.org_y[j] = r.o.y;
-              p.ray.org_z[j] = r.o.z;
-              p.ray.dir_x[j] = r.d.x;
-              p.ray.dir_y[j] = r.d.y;
-              p.ray.dir_z[j] = r.d.z;
-              p.ray.tnear[j] = r.tmin;
-              p.ray.tfar[j] = r.tmax;
             }
             rtcIntersect16(valid, im.top, &ctx, &p);
             for (int j = 0; j < n; ++j) {

@@ -105,34 +105,6 @@ SurfaceInteraction EmbreeScene::interaction(const Ray& ray, const Hit& hit) cons
   return si;
 }
 
-Vec3f offset_ray_origin(const SurfaceInteraction& si, const Vec3f& w) {
-  // The error box projected on the normal: the distance that surely clears the true plane.
-  const float d = dot(abs(si.n), si.p_error);
-  Vec3f offset = si.n * d;
-  const float side = dot(w, si.n) < 0.f ? -1.f : 1.f;
-  offset *= side;
-  Vec3f po = si.p + offset;
-  // Round away from the surface, so rounding of the addition cannot pull po back; unlike
-  // pbrt-v4 also on axes where the offset underflowed to 0 but the normal has a component.
-  for (int i = 0; i < 3; ++i) {
-    const float dir = side * si.n[i];
-    if (dir > 0)
-      po[i] = next_float_up(po[i]);
-    else if (dir < 0)
-      po[i] = next_float_down(po[i]);
-  }
-  return po;
-}
-
-Ray spawn_ray(const SurfaceInteraction& si, const Vec3f& dir) {
-  return Ray{offset_ray_origin(si, dir), dir, 0.f, kInfinity};
-}
-
-Ray spawn_ray_to(const SurfaceInteraction& si, const Vec3f& target) {
-  const Vec3f o = offset_ray_origin(si, target - si.p);
-  return Ray{o, target - o, 0.f, 1.f - kShadowEpsilon};
-}
-
 Ray spawn_ray_to(const SurfaceInteraction& from, const SurfaceInteraction& to) {
   const Vec3f o = offset_ray_origin(from, to.p - from.p);
   const Vec3f target = offset_ray_origin(to, o - to.p);

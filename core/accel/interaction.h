@@ -5,6 +5,7 @@
 #pragma once
 
 #include "core/accel/hit.h"
+#include "core/math/common.h"
 #include "core/math/ray.h"
 
 namespace nrlab {
@@ -15,13 +16,32 @@ inline constexpr float kShadowEpsilon = 1e-4f;
 
 /// The origin offset from `si.p` for a ray leaving in direction `w` (pbrt-v4's
 /// OffsetRayOrigin, with the rounding applied on every axis the normal has a component on).
-Vec3f offset_ray_origin(const SurfaceInteraction& si, const Vec3f& w);
+/// Inline, with the spawns below: the path tracer spawns two rays per bounce, and a Ray
+/// returned from an out-of-line call is stored field by field and reloaded whole, which the
+/// CPU cannot forward (a stall per spawn).
+inline Vec3f offset_ray_origin(const SurfaceInteraction& si, const Vec3f& w) {
+  // The error box projected on the normal: the distance that surely clears the true plane.
+  const float d = dot(abs(si.n), si.p_error);
+  Vec3f offset = si.n * d;
+  const float side = dot(w, si.n) < 0.f ? -1.f : 1.f;
+  offset *= side;
+  Vec3f po = si.p + offset;
+  // Round away from the surface, so rounding of the addition cannot pull po back; unlike
+  // pbrt-v4 also on axes where the offset underflowed to 0 but the normal has a component.
+  for (int i = 0; i < 3; ++i) po[i] = next_float_toward(po[i], side * si.n[i]);
+  return po;
+}
 
 /// A ray leaving the surface in direction `dir` (need not be normalized); t in [0, inf).
-Ray spawn_ray(const SurfaceInteraction& si, const Vec3f& dir);
+inline Ray spawn_ray(const SurfaceInteraction& si, const Vec3f& dir) {
+  return Ray{offset_ray_origin(si, dir), dir, 0.f, kInfinity};
+}
 
 /// A ray from the surface towards `target`: d = target - origin, t in [0, 1 - kShadowEpsilon].
-Ray spawn_ray_to(const SurfaceInteraction& si, const Vec3f& target);
+inline Ray spawn_ray_to(const SurfaceInteraction& si, const Vec3f& target) {
+  const Vec3f o = offset_ray_origin(si, target - si.p);
+  return Ray{o, target - o, 0.f, 1.f - kShadowEpsilon};
+}
 
 /// A ray between two surface points, both ends offset (pbrt-v4's SpawnRayTo for two
 /// interactions): t in [0, 1 - kShadowEpsilon].

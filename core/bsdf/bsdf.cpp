@@ -39,7 +39,11 @@ TrowbridgeReitz distribution(const Scene& scene, const Material& m, const Vec2f&
 
 /// A unit vector from `v`, or `fallback` when v is not finite or far from unit length.
 Vec3f unit_or(const Vec3f& v, const Vec3f& fallback) {
-  const float len = length(v);
+  // Interaction normals arrive unit already (to a few ulps): those are kept as they are,
+  // without a square root and three divisions per shading point.
+  const float len2 = dot(v, v);
+  if (len2 >= 1 - 1e-6f && len2 <= 1 + 1e-6f) return v;
+  const float len = std::sqrt(len2);
   // Interpolated normals are normalized upstream; anything this far off is garbage.
   if (!std::isfinite(len) || len < 0.5f || len > 2.f) return fallback;
   return v / len;

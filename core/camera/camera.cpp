@@ -141,11 +141,13 @@ Ray Camera::generate_ray(const Vec2f& p_film) const {
   float y = (p_film.y - k.cy) / k.fy;
   Ray ray;
   if (m_projection == Projection::Perspective) {
-    Vec3f d_camera = normalize(Vec3f(x, -y, -1.f));
+    // One normalization, in world space: the camera-space direction (x, -y, -1) has length
+    // 1 / cos(angle to the axis), so the near plane at depth znear (along -z) lies at
+    // distance znear |d| along the unit ray.
+    const Vec3f d_camera(x, -y, -1.f);
     ray.o = m_world_from_camera.point(Vec3f(0.f));
     ray.d = normalize(m_world_from_camera.vector(d_camera));
-    // The near plane is at depth znear (along -z), i.e. distance znear / cos(angle) along the ray.
-    ray.tmin = m_znear / std::max(1e-6f, -d_camera.z);
+    ray.tmin = m_znear * std::min(length(d_camera), 1e6f);
   } else {
     ray.o = m_world_from_camera.point(Vec3f(x, -y, 0.f));
     ray.d = normalize(m_world_from_camera.vector(Vec3f(0, 0, -1)));

@@ -173,7 +173,7 @@ std::optional<LightLiSample> AreaLight::sample_li(const LightSampleContext& ctx,
   if (pdf == 0) return std::nullopt;
 
   // The emitted radiance at the point's texture coordinates.
-  const Rgb L = radiance_at_barycentrics(b0, b1, b2);
+  const Rgb L = m_uvs ? radiance_at_barycentrics(b0, b1, b2) : m_emitter->radiance;
   if (is_black(L)) return std::nullopt;
 
   LightLiSample s;
@@ -183,7 +183,6 @@ std::optional<LightLiSample> AreaLight::sample_li(const LightSampleContext& ctx,
   s.p_light = p;
   s.distance = distance_of(*dir);
   s.n_light = m_n;
-  s.p_light_error = (abs(m_p[0] * b0) + abs(m_p[1] * b1) + abs(m_p[2] * b2)) * gamma(6);
   return s;
 }
 

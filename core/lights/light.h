@@ -67,9 +67,6 @@ struct LightLiSample {
   /// Area lights: the unit geometric normal at p_light (front side, as Hit::normal); 0 for the
   /// other kinds.
   Vec3f n_light{0.f};
-  /// Area lights: absolute error bound of p_light per component (pbrt-v4's gamma(6) bound of a
-  /// barycentric interpolation), for spawning a shadow ray that stops short of the light.
-  Vec3f p_light_error{0.f};
 };
 
 /// The scene's lights and a power-proportional light selection distribution.

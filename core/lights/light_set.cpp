@@ -149,7 +149,7 @@ struct LightSet::Impl {
   std::optional<ImageEnvironment> image_env;
   std::vector<Ref> lights;
   std::vector<Rgb> power;
-  Distribution1D choice;
+  AliasTable choice;  ///< light selection by power, in constant time
   int64_t environment = -1;
   std::vector<InstanceLights> instances;
 
@@ -328,7 +328,7 @@ void LightSet::Impl::build_choice(const Scene& scene) {
     power.push_back(p);
     weights.push_back(w);
   }
-  if (!weights.empty()) choice = Distribution1D(weights);
+  if (!weights.empty()) choice = AliasTable(weights);
 }
 
 // --- LightSet --------------------------------------------------------------------------------
@@ -365,7 +365,7 @@ Rgb LightSet::power(size_t light) const {
 
 std::optional<std::pair<size_t, float>> LightSet::choose(float u) const {
   if (empty()) return std::nullopt;
-  const auto [index, pmf] = m_impl->choice.sample_index(u);
+  const auto [index, pmf] = m_impl->choice.sample(u);
   // A light whose share of the power underflows a float (a ratio below 1e-38) is never chosen.
   if (!(pmf > 0)) return std::nullopt;
   return std::make_pair(static_cast<size_t>(index), pmf);

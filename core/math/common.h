@@ -77,6 +77,21 @@ inline float next_float_down(float v) {
   return bits_to_float(u);
 }
 
+/// next_float_up(v) when dir > 0, next_float_down(v) when dir < 0, v otherwise (also for a
+/// NaN dir), bit for bit, without branches: which way a ray leaves a surface is data the CPU
+/// cannot predict (offset_ray_origin rounds three coordinates per spawned ray).
+inline float next_float_toward(float v, float dir) {
+  const uint32_t b = float_to_bits(v);
+  const bool up = dir > 0, down = dir < 0;
+  // One step of the magnitude up when the direction agrees with v's sign, else down.
+  uint32_t r = up != ((b >> 31) != 0) ? b + 1 : b - 1;
+  // Both zeros step to the smallest denormal of the direction's sign; an infinity at the end
+  // of the direction stays.
+  r = v == 0.f ? (up ? 0x00000001u : 0x80000001u) : r;
+  r = std::isinf(v) && (v > 0) == up ? b : r;
+  return bits_to_float(up || down ? r : b);
+}
+
 /// Error bound factor gamma(n) = n*eps / (1 - n*eps) for n floating-point operations
 /// (Higham; pbrt-v4 section 6.8), with eps the unit roundoff 2^-24.
 inline constexpr float gamma(int n) {

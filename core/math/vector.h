@@ -196,7 +196,9 @@ constexpr int max_dimension(const Vector3<T>& v) {
 }
 template <class T>
 inline bool is_finite(const Vector3<T>& v) {
-  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+  // x * 0 is +-0 for finite x and NaN for an infinity or NaN: one comparison, no branches
+  // (the renderer's guards test several vectors per light sample and per ray).
+  return v.x * T(0) + v.y * T(0) + v.z * T(0) == T(0);
 }
 template <class T>
 inline bool is_finite(const Vector2<T>& v) {

@@ -11,6 +11,57 @@ namespace nrlab {
 
 // --- Distribution1D --------------------------------------------------------------------------
 
+AliasTable::AliasTable(std::span<const float> weights) {
+  NR_CHECK_MSG(!weights.empty(), "AliasTable needs at least one weight");
+  const size_t n = weights.size();
+  double sum = 0;
+  for (size_t i = 0; i < n; ++i) {
+    NR_CHECK_MSG(weights[i] >= 0 && std::isfinite(weights[i]),
+                 "AliasTable: weight {} at index {} is negative or not finite", weights[i], i);
+    sum += weights[i];
+  }
+  m_bins.resize(n);
+  // Probabilities scaled by n (mean 1), in double; bins below 1 are topped up by an alias
+  // from those above (Vose 1991).
+  std::vector<double> scaled(n);
+  std::vector<uint32_t> small, large;
+  for (size_t i = 0; i < n; ++i) {
+    const double p = sum > 0 ? weights[i] / sum : 1.0 / static_cast<double>(n);
+    m_bins[i].pmf = static_cast<float>(p);
+    scaled[i] = p * static_cast<double>(n);
+    (scaled[i] < 1 ? small : large).push_back(static_cast<uint32_t>(i));
+  }
+  while (!small.empty() && !large.empty()) {
+    const uint32_t s = small.back(), l = large.back();
+    small.pop_back();
+    m_bins[s].keep = static_cast<float>(scaled[s]);
+    m_bins[s].alias = static_cast<int>(l);
+    // l gives 1 - scaled[s] of its mass to bin s.
+    scaled[l] -= 1 - scaled[s];
+    if (scaled[l] < 1) {
+      large.pop_back();
+      small.push_back(l);
+    }
+  }
+  // What is left has scaled probability 1 up to round-off: kept whole.
+  for (const uint32_t i : small) m_bins[i].keep = 1;
+  for (const uint32_t i : large) m_bins[i].keep = 1;
+  // Never return an index whose probability is 0 as a float: such a bin hands all of its
+  // (negligible) mass to the most probable index.
+  const auto best = static_cast<int>(
+      std::max_element(m_bins.begin(), m_bins.end(),
+                       [](const Bin& a, const Bin& b) { return a.pmf < b.pmf; }) -
+      m_bins.begin());
+  for (Bin& b : m_bins) {
+    if (b.pmf == 0) {
+      b.keep = 0;
+      if (m_bins[static_cast<size_t>(b.alias)].pmf == 0) b.alias = best;
+    } else if (b.keep < 1 && m_bins[static_cast<size_t>(b.alias)].pmf == 0) {
+      b.keep = 1;
+    }
+  }
+}
+
 Distribution1D::Distribution1D(std::span<const float> f, float min, float max)
     : m_func(f.begin(), f.end()), m_min(min), m_max(max) {
   NR_CHECK_MSG(!f.empty(), "Distribution1D needs at least one value");

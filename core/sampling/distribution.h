@@ -5,6 +5,7 @@
 // cdf loses the small pieces' probabilities to round-off.
 #pragma once
 
+#include <algorithm>
 #include <span>
 #include <string>
 #include <utility>
@@ -13,6 +14,40 @@
 #include "core/math/vector.h"
 
 namespace nrlab {
+
+/// A discrete distribution proportional to non-negative weights, sampled in constant time
+/// (Walker's alias method with Vose's construction, as pbrt-v4's AliasTable): u picks one of n
+/// equal bins, and the rest of u keeps the bin's own index or takes its alias. Where
+/// Distribution1D's inversion costs a binary search over the cdf, this is one load and one
+/// comparison (light selection: a choice per shading point among possibly millions of
+/// emissive triangles). Weights that are all zero give the uniform distribution; an index of
+/// weight 0 (or of a probability below float's range) is never returned. Negative or
+/// non-finite weights are a bug of the caller (NR_CHECK).
+class AliasTable {
+ public:
+  AliasTable() = default;
+  explicit AliasTable(std::span<const float> weights);
+
+  int size() const { return static_cast<int>(m_bins.size()); }
+  /// An index with probability pmf(index), and that probability; u in [0, 1).
+  std::pair<int, float> sample(float u) const {
+    const float scaled = u * static_cast<float>(m_bins.size());
+    const int i = std::min(static_cast<int>(scaled), size() - 1);
+    const Bin& b = m_bins[static_cast<size_t>(i)];
+    const int index = scaled - static_cast<float>(i) < b.keep ? i : b.alias;
+    return {index, m_bins[static_cast<size_t>(index)].pmf};
+  }
+  /// weight(index) / sum of the weights (1 / n each for all-zero weights).
+  float pmf(int index) const { return m_bins[static_cast<size_t>(index)].pmf; }
+
+ private:
+  struct Bin {
+    float keep = 1;  ///< the probability, within the bin, of keeping its own index
+    float pmf = 0;
+    int alias = 0;
+  };
+  std::vector<Bin> m_bins;
+};
 
 /// The density proportional to a non-negative step function with n equal-width pieces over
 /// [min, max]. A function that is zero everywhere is sampled uniformly instead (integral()

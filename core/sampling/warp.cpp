@@ -137,16 +137,6 @@ float square_to_uniform_cone_pdf(const Vec3f& w, float cos_theta_max) {
 
 // --- Triangle --------------------------------------------------------------------------------
 
-Vec2f square_to_uniform_triangle(Vec2f u) {
-  // Above the diagonal, halve u.x and shear u.y down; below it, the mirror image.
-  if (u.y > u.x) {
-    float b0 = 0.5f * u.x;
-    return {b0, u.y - b0};
-  }
-  float b1 = 0.5f * u.y;
-  return {u.x - b1, b1};
-}
-
 Vec2f uniform_triangle_to_square(Vec2f b) {
   // b1 > b0 exactly when the sample came from above the diagonal (u.y > u.x).
   if (b.y > b.x) return {to_unit(2 * b.x), to_unit(b.x + b.y)};

@@ -101,7 +101,13 @@ float square_to_uniform_cone_pdf(const Vec3f& w, float cos_theta_max);
 /// its diagonal and each half sheared onto the triangle, a piecewise-linear bijection with a
 /// simple exact inverse (unlike the classic sqrt map, whose inverse is singular at a vertex).
 /// Returns barycentrics (b0, b1).
-Vec2f square_to_uniform_triangle(Vec2f u);
+inline Vec2f square_to_uniform_triangle(Vec2f u) {
+  // Above the diagonal, halve u.x and shear u.y down; below it, the mirror image. Selected
+  // without a branch: which side a sample falls on is a coin flip the CPU cannot predict.
+  const float b0 = 0.5f * u.x, b1 = 0.5f * u.y;
+  const bool above = u.y > u.x;
+  return {above ? b0 : u.x - b1, above ? u.y - b0 : b1};
+}
 /// The inverse for barycentrics (b0, b1) with b0, b1 >= 0 and b0 + b1 <= 1.
 Vec2f uniform_triangle_to_square(Vec2f b);
 /// 2 inside the triangle b0, b1 >= 0, b0 + b1 <= 1, else 0.

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -60,14 +61,15 @@ RenderTiming time_render(const Scene& scene, const EmbreeScene& accel, const Lig
 }
 
 /// The best of `repetitions` renders of each configuration, taken in turns (A B C A B C ...)
-/// so that a change in the machine's load hits every configuration alike.
-std::vector<RenderTiming> time_renders(const Scene& scene, const EmbreeScene& accel,
-                                       const LightSet& lights, const Camera& camera,
-                                       const std::vector<std::pair<std::string, int>>& configs,
-                                       const PathTracerBenchOptions& o) {
+/// so that a change in the machine's load hits every configuration alike; `each_turn` runs
+/// after every turn's renders, with the best timings so far (the raw Embree passes).
+std::vector<RenderTiming> time_renders(
+    const Scene& scene, const EmbreeScene& accel, const LightSet& lights, const Camera& camera,
+    const std::vector<std::pair<std::string, int>>& configs, const PathTracerBenchOptions& o,
+    const std::function<void(const std::vector<RenderTiming>&)>& each_turn = {}) {
   std::vector<RenderTiming> best(configs.size());
   for (RenderTiming& b : best) b.seconds = b.cpu_seconds = 1e30;
-  for (int rep = 0; rep < std::max(1, o.repetitions); ++rep)
+  for (int rep = 0; rep < std::max(1, o.repetitions); ++rep) {
     for (size_t c = 0; c < configs.size(); ++c) {
       RenderTiming t = time_render(scene, accel, lights, camera, configs[c].first, o, configs[c].second);
       best[c].cpu_seconds = std::min(best[c].cpu_seconds, t.cpu_seconds);
@@ -77,8 +79,23 @@ std::vector<RenderTiming> time_renders(const Scene& scene, const EmbreeScene& ac
         best[c].cpu_seconds = cpu;
       }
     }
+    if (each_turn) each_turn(best);
+  }
   return best;
 }
+
+/// The best (wall and CPU seconds) of several timings of one pass.
+struct BestPass {
+  double seconds = 1e30, cpu_seconds = 1e30;
+  template <class F>
+  void time(const F& pass) {
+    const double cpu0 = process_cpu_seconds();
+    Stopwatch w;
+    pass();
+    seconds = std::min(seconds, w.seconds());
+    cpu_seconds = std::min(cpu_seconds, process_cpu_seconds() - cpu0);
+  }
+};
 
 /// Runs a command, returns its wall time in seconds (or a negative value when it failed).
 double time_command(const std::string& command) {
@@ -110,25 +127,10 @@ int run_pathtracer_bench(const PathTracerBenchOptions& o) {
   for (size_t i = 0; i < effect_names().size(); ++i)
     all_on += (i ? ", " : "") + effect_names()[i] + ": true";
   all_on += "}\n";
-  const int wavefront = RenderOptions{}.batch;
-  const std::vector<RenderTiming> timings = time_renders(
-      scene, accel, lights, camera, {{pt, wavefront}, {all_on, wavefront}, {pt, 1}}, o);
-  const RenderTiming &analyzed = timings[0], &forced = timings[1], &one_path = timings[2];
-  auto line = [&](const char* what, const RenderTiming& t) {
-    std::printf("  %-24s %7.3f s  %7.3f Mpaths/s  %7.2f Mrays/s   effects: %s\n", what, t.seconds,
-                static_cast<double>(t.paths) / t.seconds * 1e-6,
-                static_cast<double>(t.rays) / t.seconds * 1e-6, t.effects.c_str());
-  };
-  std::printf("path tracer:\n");
-  line("effects from analysis", analyzed);
-  line("every effect forced on", forced);
-  line("one path at a time", one_path);
-  std::printf("  time saved by simulating only the needed effects: %.1f%%\n",
-              100.0 * (forced.seconds - analyzed.seconds) / forced.seconds);
-  std::printf("  rays/s of the wavefront (batches of %d paths) over one path at a time: %.2fx\n\n",
-              RenderOptions{}.batch, one_path.seconds / analyzed.seconds);
-
-  // 2. Raw Embree on the recorded ray distribution (one spp traced on one thread).
+  // 2. Raw Embree on the path tracer's ray distribution: the rays of one spp, recorded on one
+  //    thread, traced after every turn of the renders through the single-ray and the batched
+  //    API, each as many times over as add up to the rays of one render (so both sides of the
+  //    ratio are best-of timings of runs of about the same length, under the same load).
   RayLog log;
   {
     set_num_threads(1);
@@ -144,7 +146,7 @@ int run_pathtracer_bench(const PathTracerBenchOptions& o) {
   const size_t n_rays = log.intersect.size() + log.occluded.size();
   std::vector<std::optional<Hit>> hits(log.intersect.size());
   std::vector<uint8_t> occluded(log.occluded.size());
-  Throughput single = measure(std::max(3, o.repetitions), n_rays, [&] {
+  auto single_pass = [&] {
     parallel_for(static_cast<int64_t>(log.intersect.size()), 1024, [&](int64_t b, int64_t e, int) {
       for (int64_t i = b; i < e; ++i)
         hits[static_cast<size_t>(i)] = accel.intersect(log.intersect[static_cast<size_t>(i)]);
@@ -154,29 +156,65 @@ int run_pathtracer_bench(const PathTracerBenchOptions& o) {
         occluded[static_cast<size_t>(i)] =
             accel.occluded(log.occluded[static_cast<size_t>(i)]) ? 1 : 0;
     });
-  });
-  Throughput batched = measure(std::max(3, o.repetitions), n_rays, [&] {
+  };
+  auto batched_pass = [&] {
     accel.intersect(log.intersect, hits, false);
     accel.occluded(log.occluded, occluded, false);
-  });
+  };
+  single_pass();  // warm
+  BestPass single, batched;
+  int64_t passes = 0;  // set in the first turn from the render's ray count (the same each turn)
+  auto raw_embree_turn = [&](const std::vector<RenderTiming>& best) {
+    if (passes == 0)
+      passes = std::max<int64_t>(1, best[0].rays / static_cast<int64_t>(std::max<size_t>(1, n_rays)));
+    single.time([&] {
+      for (int64_t k = 0; k < passes; ++k) single_pass();
+    });
+    batched.time([&] {
+      for (int64_t k = 0; k < passes; ++k) batched_pass();
+    });
+  };
+
+  const int wavefront = RenderOptions{}.batch;
+  const std::vector<RenderTiming> timings =
+      time_renders(scene, accel, lights, camera, {{pt, wavefront}, {all_on, wavefront}, {pt, 1}},
+                   o, raw_embree_turn);
+  const RenderTiming &analyzed = timings[0], &forced = timings[1], &one_path = timings[2];
+  const double raw_rays = static_cast<double>(n_rays) * static_cast<double>(passes) * 1e-6;
+  const double single_best = raw_rays / single.seconds, batched_best = raw_rays / batched.seconds;
+  auto line = [&](const char* what, const RenderTiming& t) {
+    std::printf("  %-24s %7.3f s  %7.3f Mpaths/s  %7.2f Mrays/s   effects: %s\n", what, t.seconds,
+                static_cast<double>(t.paths) / t.seconds * 1e-6,
+                static_cast<double>(t.rays) / t.seconds * 1e-6, t.effects.c_str());
+  };
+  std::printf("path tracer:\n");
+  line("effects from analysis", analyzed);
+  line("every effect forced on", forced);
+  line("one path at a time", one_path);
+  std::printf("  time saved by simulating only the needed effects: %.1f%%\n",
+              100.0 * (forced.seconds - analyzed.seconds) / forced.seconds);
+  std::printf("  rays/s of the wavefront (batches of %d paths) over one path at a time: %.2fx\n\n",
+              RenderOptions{}.batch, one_path.seconds / analyzed.seconds);
+
   const double pt_rays = static_cast<double>(analyzed.rays) / analyzed.seconds * 1e-6;
   std::printf(
-      "raw Embree on the path tracer's rays (%zu closest-hit + %zu shadow rays from 1 spp):\n",
-      log.intersect.size(), log.occluded.size());
-  std::printf("  single-ray API %7.2f Mrays/s, batched API %7.2f Mrays/s (best)\n", single.best,
-              batched.best);
+      "raw Embree on the path tracer's rays (%zu closest-hit + %zu shadow rays from 1 spp, traced\n"
+      "%lld times per turn):\n",
+      log.intersect.size(), log.occluded.size(), static_cast<long long>(passes));
+  std::printf("  single-ray API %7.2f Mrays/s, batched API %7.2f Mrays/s (best)\n", single_best,
+              batched_best);
   std::printf(
       "  path tracer rays/s / raw Embree rays/s = %.2f (single-ray), %.2f (batched); goal >= "
       "0.6\n",
-      pt_rays / single.best, pt_rays / batched.best);
+      pt_rays / single_best, pt_rays / batched_best);
   // The same ratio per CPU second: wall-clock figures taken minutes apart on a loaded machine
   // can disagree by a factor of two, CPU time is disturbed far less.
   const double pt_rays_cpu = static_cast<double>(analyzed.rays) / analyzed.cpu_seconds * 1e-6;
   std::printf(
       "  per CPU second: path tracer %.2f Mrays/s, raw Embree %.2f (single-ray), %.2f (batched); "
       "ratio %.2f (single-ray), %.2f (batched)\n\n",
-      pt_rays_cpu, single.per_cpu_second, batched.per_cpu_second,
-      pt_rays_cpu / single.per_cpu_second, pt_rays_cpu / batched.per_cpu_second);
+      pt_rays_cpu, raw_rays / single.cpu_seconds, raw_rays / batched.cpu_seconds,
+      pt_rays_cpu * single.cpu_seconds / raw_rays, pt_rays_cpu * batched.cpu_seconds / raw_rays);
 
   // 3. Embree's tutorial path tracer on the scene exported as OBJ.
   if (!o.embree_pathtracer.empty()) {

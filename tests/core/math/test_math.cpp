@@ -116,5 +116,19 @@ TEST(Bounds, ExpandAndIntersect) {
   EXPECT_LT(next_float_down(0.f), 0.f);
 }
 
+TEST(Math, NextFloatTowardIsNextFloatUpOrDownBitForBit) {
+  const float inf = std::numeric_limits<float>::infinity();
+  const float values[] = {0.f, -0.f, 1.f, -1.f, 1e-45f, -1e-45f, 1e-38f, -1e-38f, 3.5e4f, -7e-3f,
+                          std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),
+                          inf, -inf};
+  const float dirs[] = {1.f, -1.f, 0.f, -0.f, 1e-30f, -inf, std::nanf("")};
+  for (float v : values)
+    for (float dir : dirs) {
+      const float want = dir > 0 ? next_float_up(v) : (dir < 0 ? next_float_down(v) : v);
+      EXPECT_EQ(float_to_bits(next_float_toward(v, dir)), float_to_bits(want))
+          << "v " << v << " dir " << dir;
+    }
+}
+
 }  // namespace
 }  // namespace nrlab

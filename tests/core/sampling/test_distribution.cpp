@@ -114,6 +114,55 @@ TEST(Distribution1D, DoubleCdfKeepsSmallPiecesOfLargeTables) {
   EXPECT_EQ(d.cdf().back(), 1.0);
 }
 
+/// The probability with which AliasTable::sample returns each index, exactly: u runs over
+/// every float of the form k 2^-24 (what the samplers produce), in `steps` equal strides.
+std::vector<double> alias_frequencies(const AliasTable& t, int steps) {
+  std::vector<double> freq(static_cast<size_t>(t.size()), 0.0);
+  for (int k = 0; k < steps; ++k) {
+    const float u = static_cast<float>((static_cast<int64_t>(k) << 24) / steps) * 0x1p-24f;
+    freq[static_cast<size_t>(t.sample(u).first)] += 1.0 / steps;
+  }
+  return freq;
+}
+
+TEST(AliasTable, ProbabilitiesAreTheNormalizedWeights) {
+  // Sizes that are and are not powers of two, zeros at the ends and inside, one huge weight.
+  const std::vector<std::vector<float>> cases = {
+      {1}, {0, 3}, {2, 0}, {1, 1, 1}, {0.5f, 2, 0, 7, 1, 0.05f, 0, 3, 4, 0.2f},
+      {1e-30f, 1, 1e30f}, {5, 5, 5, 5, 5, 5, 5, 0}};
+  for (const auto& w : cases) {
+    AliasTable t(w);
+    double sum = 0;
+    for (float v : w) sum += v;
+    const std::vector<double> freq = alias_frequencies(t, 1 << 20);
+    for (size_t i = 0; i < w.size(); ++i) {
+      EXPECT_FLOAT_EQ(t.pmf(static_cast<int>(i)), static_cast<float>(w[i] / sum));
+      // Each u is one of 2^20 strides: frequencies are exact up to that resolution.
+      EXPECT_NEAR(freq[i], w[i] / sum, 2.0 * w.size() / (1 << 20)) << "weight " << w[i];
+      if (w[i] == 0) EXPECT_EQ(freq[i], 0.0) << "an index of weight 0 was returned";
+    }
+    // sample() reports the pmf of what it returns; u near 1 stays in range.
+    for (float u : {0.f, 0.25f, 0.5f, 0.999f, 0x1.fffffep-1f}) {
+      const auto [index, pmf] = t.sample(u);
+      ASSERT_GE(index, 0);
+      ASSERT_LT(index, t.size());
+      EXPECT_EQ(pmf, t.pmf(index));
+      EXPECT_GT(pmf, 0.f);
+    }
+  }
+}
+
+TEST(AliasTable, AllZeroIsUniformAndTinySharesAreNeverChosen) {
+  AliasTable zero(std::vector<float>{0, 0, 0, 0});
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(zero.pmf(i), 0.25f);
+  EXPECT_EQ(alias_frequencies(zero, 1 << 16), std::vector<double>(4, 0.25));
+  // A share below float's range is a pmf of 0: never returned.
+  AliasTable tiny(std::vector<float>{1e-45f, 1e38f, 1e38f});
+  EXPECT_EQ(tiny.pmf(0), 0.f);
+  EXPECT_EQ(alias_frequencies(tiny, 1 << 20)[0], 0.0);
+  NR_EXPECT_THROW_MSG(AliasTable(std::vector<float>{1, -1}), InternalError, "negative");
+}
+
 TEST(Distribution2D, SamplesDensitiesAndInverse) {
   // 4 x 3 with a zero row and zeros inside rows.
   const int nu = 4, nv = 3;

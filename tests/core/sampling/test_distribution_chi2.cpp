@@ -11,7 +11,7 @@
 namespace nrlab::testing {
 namespace {
 
-constexpr int kTests = 3;
+constexpr int kTests = 4;
 
 Chi2Options options(uint64_t seed) {
   Chi2Options o;
@@ -50,6 +50,21 @@ TEST(DistributionChi2, DiscreteSamplesFollowTheFunction) {
   Pcg32 rng(o.seed, 2);
   for (int64_t s = 0; s < o.sample_count; ++s)
     observed[static_cast<size_t>(d.sample_discrete(rng.next_float()).index)] += 1;
+  double sum = 0;
+  for (float v : kFunction) sum += v;
+  for (size_t i = 0; i < kFunction.size(); ++i)
+    expected[i] = static_cast<double>(o.sample_count) * kFunction[i] / sum;
+  Chi2Result r = chi2_test_counts(observed, expected, o);
+  EXPECT_TRUE(r.passed) << r.message;
+}
+
+TEST(DistributionChi2, AliasTableSamplesFollowTheWeights) {
+  AliasTable t(kFunction);
+  Chi2Options o = options(4);
+  std::vector<double> observed(kFunction.size(), 0.0), expected(kFunction.size(), 0.0);
+  Pcg32 rng(o.seed, 4);
+  for (int64_t s = 0; s < o.sample_count; ++s)
+    observed[static_cast<size_t>(t.sample(rng.next_float()).first)] += 1;
   double sum = 0;
   for (float v : kFunction) sum += v;
   for (size_t i = 0; i < kFunction.size(); ++i)

@@ -19,7 +19,7 @@ inline constexpr float kShadowEpsilon = 1e-4f;
 /// Inline, with the spawns below: the path tracer spawns two rays per bounce, and a Ray
 /// returned from an out-of-line call is stored field by field and reloaded whole, which the
 /// CPU cannot forward (a stall per spawn).
-inline Vec3f offset_ray_origin(const SurfaceInteraction& si, const Vec3f& w) {
+[[gnu::always_inline]] inline Vec3f offset_ray_origin(const SurfaceInteraction& si, const Vec3f& w) {
   // The error box projected on the normal: the distance that surely clears the true plane.
   const float d = dot(abs(si.n), si.p_error);
   Vec3f offset = si.n * d;
@@ -33,12 +33,12 @@ inline Vec3f offset_ray_origin(const SurfaceInteraction& si, const Vec3f& w) {
 }
 
 /// A ray leaving the surface in direction `dir` (need not be normalized); t in [0, inf).
-inline Ray spawn_ray(const SurfaceInteraction& si, const Vec3f& dir) {
+[[gnu::always_inline]] inline Ray spawn_ray(const SurfaceInteraction& si, const Vec3f& dir) {
   return Ray{offset_ray_origin(si, dir), dir, 0.f, kInfinity};
 }
 
 /// A ray from the surface towards `target`: d = target - origin, t in [0, 1 - kShadowEpsilon].
-inline Ray spawn_ray_to(const SurfaceInteraction& si, const Vec3f& target) {
+[[gnu::always_inline]] inline Ray spawn_ray_to(const SurfaceInteraction& si, const Vec3f& target) {
   const Vec3f o = offset_ray_origin(si, target - si.p);
   return Ray{o, target - o, 0.f, 1.f - kShadowEpsilon};
 }

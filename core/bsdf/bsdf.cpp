@@ -201,8 +201,10 @@ std::optional<BsdfSample> Bsdf::sample(const Vec3f& wo, float uc, const Vec2f& u
     return std::nullopt;
   }
   if (max_component(s->f) == 0) return std::nullopt;
-  s->wi = wi;
-  return s;
+  // A fresh record rather than s with wi replaced: storing wi's three floats into s and
+  // copying s out reloads them as one wide word, which the CPU cannot forward (a stall on
+  // every bounce).
+  return BsdfSample{s->f, wi, s->pdf, s->flags, s->eta};
 }
 
 uint32_t Bsdf::flags() const {

@@ -80,7 +80,7 @@ inline float next_float_down(float v) {
 /// next_float_up(v) when dir > 0, next_float_down(v) when dir < 0, v otherwise (also for a
 /// NaN dir), bit for bit, without branches: which way a ray leaves a surface is data the CPU
 /// cannot predict (offset_ray_origin rounds three coordinates per spawned ray).
-inline float next_float_toward(float v, float dir) {
+[[gnu::always_inline]] inline float next_float_toward(float v, float dir) {
   const uint32_t b = float_to_bits(v);
   const bool up = dir > 0, down = dir < 0;
   // One step of the magnitude up when the direction agrees with v's sign, else down.

@@ -43,13 +43,14 @@ TEST(DistributionChi2, ContinuousSamplesFollowTheFunction) {
   EXPECT_TRUE(r.passed) << r.message;
 }
 
-TEST(DistributionChi2, DiscreteSamplesFollowTheFunction) {
-  Distribution1D d(kFunction);
-  Chi2Options o = options(2);
+/// Histogram of the indices `pick(u)` returns against kFunction's normalized values.
+template <class F>
+void expect_discrete_samples_follow_the_function(uint64_t seed, const F& pick) {
+  Chi2Options o = options(seed);
   std::vector<double> observed(kFunction.size(), 0.0), expected(kFunction.size(), 0.0);
-  Pcg32 rng(o.seed, 2);
+  Pcg32 rng(o.seed, seed);
   for (int64_t s = 0; s < o.sample_count; ++s)
-    observed[static_cast<size_t>(d.sample_discrete(rng.next_float()).index)] += 1;
+    observed[static_cast<size_t>(pick(rng.next_float()))] += 1;
   double sum = 0;
   for (float v : kFunction) sum += v;
   for (size_t i = 0; i < kFunction.size(); ++i)
@@ -58,19 +59,14 @@ TEST(DistributionChi2, DiscreteSamplesFollowTheFunction) {
   EXPECT_TRUE(r.passed) << r.message;
 }
 
+TEST(DistributionChi2, DiscreteSamplesFollowTheFunction) {
+  Distribution1D d(kFunction);
+  expect_discrete_samples_follow_the_function(2, [&](float u) { return d.sample_discrete(u).index; });
+}
+
 TEST(DistributionChi2, AliasTableSamplesFollowTheWeights) {
   AliasTable t(kFunction);
-  Chi2Options o = options(4);
-  std::vector<double> observed(kFunction.size(), 0.0), expected(kFunction.size(), 0.0);
-  Pcg32 rng(o.seed, 4);
-  for (int64_t s = 0; s < o.sample_count; ++s)
-    observed[static_cast<size_t>(t.sample(rng.next_float()).first)] += 1;
-  double sum = 0;
-  for (float v : kFunction) sum += v;
-  for (size_t i = 0; i < kFunction.size(); ++i)
-    expected[i] = static_cast<double>(o.sample_count) * kFunction[i] / sum;
-  Chi2Result r = chi2_test_counts(observed, expected, o);
-  EXPECT_TRUE(r.passed) << r.message;
+  expect_discrete_samples_follow_the_function(4, [&](float u) { return t.sample(u).first; });
 }
 
 TEST(DistributionChi2, TwoDimensionalSamplesFollowTheFunction) {

@@ -28,6 +28,7 @@ AliasTable::AliasTable(std::span<const float> weights) {
   for (size_t i = 0; i < n; ++i) {
     const double p = sum > 0 ? weights[i] / sum : 1.0 / static_cast<double>(n);
     m_bins[i].pmf = static_cast<float>(p);
+    m_bins[i].alias = static_cast<int>(i);  // a bin kept whole is its own alias
     scaled[i] = p * static_cast<double>(n);
     (scaled[i] < 1 ? small : large).push_back(static_cast<uint32_t>(i));
   }

@@ -34,6 +34,8 @@ class AliasTable {
     const float scaled = u * static_cast<float>(m_bins.size());
     const int i = std::min(static_cast<int>(scaled), size() - 1);
     const Bin& b = m_bins[static_cast<size_t>(i)];
+    // scaled - i is exact and below 1, except where u * n rounded up to n (i clamped): bins
+    // kept whole alias themselves, so that case stays in the bin too.
     const int index = scaled - static_cast<float>(i) < b.keep ? i : b.alias;
     return {index, m_bins[static_cast<size_t>(index)].pmf};
   }

@@ -129,7 +129,7 @@ TEST(AliasTable, ProbabilitiesAreTheNormalizedWeights) {
   // Sizes that are and are not powers of two, zeros at the ends and inside, one huge weight.
   const std::vector<std::vector<float>> cases = {
       {1}, {0, 3}, {2, 0}, {1, 1, 1}, {0.5f, 2, 0, 7, 1, 0.05f, 0, 3, 4, 0.2f},
-      {1e-30f, 1, 1e30f}, {5, 5, 5, 5, 5, 5, 5, 0}};
+      {1e-30f, 1, 1e30f}, {5, 5, 5, 5, 5, 5, 5, 0}, {0, 1, 1, 1, 1, 1, 1}};
   for (const auto& w : cases) {
     AliasTable t(w);
     double sum = 0;
@@ -142,7 +142,7 @@ TEST(AliasTable, ProbabilitiesAreTheNormalizedWeights) {
       if (w[i] == 0) EXPECT_EQ(freq[i], 0.0) << "an index of weight 0 was returned";
     }
     // sample() reports the pmf of what it returns; u near 1 stays in range.
-    for (float u : {0.f, 0.25f, 0.5f, 0.999f, 0x1.fffffep-1f}) {
+    for (float u : {0.f, 0.25f, 0.5f, 0.999f, 0x1.fffffep-1f, 0x1.fffffcp-1f}) {
       const auto [index, pmf] = t.sample(u);
       ASSERT_GE(index, 0);
       ASSERT_LT(index, t.size());

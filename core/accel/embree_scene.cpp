@@ -7,6 +7,7 @@
 #include "core/base/format.h"
 #include "core/base/log.h"
 #include "core/base/stats.h"
+#include "core/scene/mesh_util.h"
 
 namespace nrlab {
 
@@ -126,6 +127,15 @@ EmbreeScene::EmbreeScene(const Scene& scene, const AccelOptions& options,
   // 1. Validate, copy the meshes and count how often each is used.
   validate_for_embree(scene);
   im.meshes = scene.meshes;
+  // Flat meshes shade with their face normals: vertex normals that only repeat them (every
+  // flat-shaded export, the built-in boxes) would be interpolated and normalized at every hit
+  // to give the same vector to rounding.
+  for (Mesh& m : im.meshes)
+    if (vertex_normals_are_flat(m)) {
+      log_debug("mesh '{}': vertex normals equal the face normals; shading with the faces", m.name);
+      m.normals.clear();
+      m.normals.shrink_to_fit();
+    }
   std::vector<int> uses(scene.meshes.size(), 0);
   for (const Instance& inst : scene.instances) ++uses[static_cast<size_t>(inst.mesh)];
   im.top = new_scene(dev, options);

@@ -49,12 +49,6 @@ SurfaceInteraction EmbreeScene::interaction(const Ray& ray, const Hit& hit) cons
   // Embree's barycentrics: p = b0 p0 + u p1 + v p2.
   const float b1 = hit.u, b2 = hit.v, b0 = 1.f - b1 - b2;
 
-  SurfaceInteraction si;
-  si.t = hit.t;
-  si.instance = hit.instance;
-  si.triangle = hit.triangle;
-  si.material = mesh.material;
-
   // 1. Position from the vertices in the space Embree traced (world for baked geometry, object
   //    space for instances), with pbrt-v4's bound for the barycentric interpolation.
   const Vec3f p0 = g.positions[tri.x], p1 = g.positions[tri.y], p2 = g.positions[tri.z];
@@ -63,27 +57,25 @@ SurfaceInteraction EmbreeScene::interaction(const Ray& ray, const Hit& hit) cons
   // 2. The margin for Embree's intersector, at the scale of the triangle around the point.
   const Vec3f extent = max(max(abs(p0 - p_local), abs(p1 - p_local)), abs(p2 - p_local));
   err_local += Vec3f(kEmbreeMarginUlps * gamma(1) * max_component(extent));
-  if (inst.baked) {
-    si.p = p_local;
-    si.p_error = err_local;
-  } else {
+  Vec3f p = p_local, p_error = err_local;
+  if (!inst.baked) {
     // 3. Instances: the transform's own rounding plus the propagated object-space bound
     //    (pbrt-v4), and the rounding of Embree's world-to-object transform of a ray origin
     //    spawned here (inverse point transform, mapped back by |M|; gamma(6) also covers
     //    Embree's own float inversion of the matrix).
     const Matrix4& m = inst.world_from_object.matrix();
     const Matrix4& m_inv = inst.world_from_object.inverse_matrix();
-    si.p = inst.world_from_object.point(p_local);
+    p = inst.world_from_object.point(p_local);
     Vec3f err = point_transform_error(m, p_local) + abs_linear(m, err_local) * (1.f + gamma(3));
-    Vec3f inv_err = abs_linear(m_inv, abs(si.p));
+    Vec3f inv_err = abs_linear(m_inv, abs(p));
     for (int i = 0; i < 3; ++i) inv_err[i] = gamma(6) * (inv_err[i] + std::abs(m_inv.m[i][3]));
     err += abs_linear(m, inv_err) * (1.f + gamma(3));
-    si.p_error = err;
+    p_error = err;
   }
 
   // 4. Normals: geometric from the hit; shading interpolated, falling back to geometric.
-  si.n = hit.normal;
-  si.shading_n = si.n;
+  const Vec3f n = hit.normal;
+  Vec3f shading_n = n;
   if (!mesh.normals.empty()) {
     const Vec3f ns_obj =
         mesh.normals[tri.x] * b0 + mesh.normals[tri.y] * b1 + mesh.normals[tri.z] * b2;
@@ -93,16 +85,26 @@ SurfaceInteraction EmbreeScene::interaction(const Ray& ray, const Hit& hit) cons
       ns = normalize(ns / m);
       // Keep shading and geometric normal in one hemisphere (BSDFs assume it); a mesh whose
       // vertex normals disagree with its winding gets them flipped, not its winding.
-      si.shading_n = face_forward(ns, si.n);
+      shading_n = face_forward(ns, n);
     }
   }
 
-  // 5. Texture coordinates, facing, outgoing direction.
-  si.uv = mesh.uvs.empty() ? Vec2f(b1, b2)
-                           : mesh.uvs[tri.x] * b0 + mesh.uvs[tri.y] * b1 + mesh.uvs[tri.z] * b2;
-  si.front_face = dot(ray.d, si.n) < 0.f;
-  si.wo = unit_vector(-ray.d, Vec3f(0.f));
-  return si;
+  // 5. Texture coordinates, facing, outgoing direction. Every field written once (a default
+  //    SurfaceInteraction first would store each of them twice).
+  const Vec2f uv = mesh.uvs.empty()
+                       ? Vec2f(b1, b2)
+                       : mesh.uvs[tri.x] * b0 + mesh.uvs[tri.y] * b1 + mesh.uvs[tri.z] * b2;
+  return SurfaceInteraction{.p = p,
+                            .p_error = p_error,
+                            .n = n,
+                            .shading_n = shading_n,
+                            .uv = uv,
+                            .wo = unit_vector(-ray.d, Vec3f(0.f)),
+                            .t = hit.t,
+                            .material = mesh.material,
+                            .instance = hit.instance,
+                            .triangle = hit.triangle,
+                            .front_face = dot(ray.d, n) < 0.f};
 }
 
 Ray spawn_ray_to(const SurfaceInteraction& from, const SurfaceInteraction& to) {

@@ -24,6 +24,19 @@ std::string check_operand(const T& v) {
   }
 }
 
+/// The failure of NR_CHECK(a, op, b), out of line and cold: the caller's code keeps only the
+/// comparison and a call, not the formatting of both operands (which made small hot
+/// functions too big to inline).
+template <class A, class B>
+[[noreturn, gnu::cold, gnu::noinline]] void check_op_failed(const char* file, int line,
+                                                           const char* expression,
+                                                           const char* a_name, const A& a,
+                                                           const char* b_name, const B& b) {
+  check_failed(file, line, expression,
+               std::string("(") + a_name + " = " + check_operand(a) + ", " + b_name + " = " +
+                   check_operand(b) + ")");
+}
+
 }  // namespace nrlab::detail
 
 #define NR_CHECK(a, op, b)                                                                       \
@@ -31,10 +44,8 @@ std::string check_operand(const T& v) {
     const auto& nr_check_a_ = (a);                                                               \
     const auto& nr_check_b_ = (b);                                                               \
     if (!(nr_check_a_ op nr_check_b_)) [[unlikely]]                                              \
-      ::nrlab::detail::check_failed(__FILE__, __LINE__, #a " " #op " " #b,                       \
-                                    "(" #a " = " + ::nrlab::detail::check_operand(nr_check_a_) + \
-                                        ", " #b " = " +                                          \
-                                        ::nrlab::detail::check_operand(nr_check_b_) + ")");      \
+      ::nrlab::detail::check_op_failed(__FILE__, __LINE__, #a " " #op " " #b, #a, nr_check_a_,   \
+                                       #b, nr_check_b_);                                         \
   } while (false)
 
 /// A boolean invariant with an explanatory message (formatted lazily).

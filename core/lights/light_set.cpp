@@ -380,27 +380,24 @@ std::optional<LightLiSample> LightSet::sample_li(size_t light, const LightSample
                                                  const Vec2f& u) const {
   const Impl& im = *m_impl;
   const Impl::Ref& r = im.ref(light);
-  std::optional<LightLiSample> s;
-  switch (r.kind) {
-    case LightKind::Area:
-      s = im.area[r.index].sample_li(ctx, u);
-      break;
-    case LightKind::Point:
-      s = im.points[r.index].sample_li(ctx);
-      break;
-    case LightKind::Spot:
-      s = im.spots[r.index].sample_li(ctx);
-      break;
-    case LightKind::Directional:
-      s = im.directionals[r.index].sample_li(ctx);
-      break;
-    case LightKind::ConstantEnvironment:
-      s = im.constant_env->sample_li(ctx, u);
-      break;
-    case LightKind::ImageEnvironment:
-      s = im.image_env->sample_li(ctx, u);
-      break;
-  }
+  // Initialized from the light's own result (no copy of the sample into a second optional).
+  std::optional<LightLiSample> s = [&]() -> std::optional<LightLiSample> {
+    switch (r.kind) {
+      case LightKind::Area:
+        return im.area[r.index].sample_li(ctx, u);
+      case LightKind::Point:
+        return im.points[r.index].sample_li(ctx);
+      case LightKind::Spot:
+        return im.spots[r.index].sample_li(ctx);
+      case LightKind::Directional:
+        return im.directionals[r.index].sample_li(ctx);
+      case LightKind::ConstantEnvironment:
+        return im.constant_env->sample_li(ctx, u);
+      case LightKind::ImageEnvironment:
+        return im.image_env->sample_li(ctx, u);
+    }
+    return std::nullopt;
+  }();
   // The last line of defence: a NaN or infinite sample (a bug or degenerate input, e.g. a NaN
   // shading point) is counted and dropped rather than poisoning a pixel.
   bool nan = false;

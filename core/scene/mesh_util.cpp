@@ -63,6 +63,26 @@ std::vector<Vec3f> compute_vertex_normals(const Mesh& mesh) {
   return normals;
 }
 
+bool vertex_normals_are_flat(const Mesh& mesh) {
+  if (mesh.normals.empty()) return false;
+  // 1 - cos(tolerance), the largest departure of |cos| from 1 that counts as parallel.
+  const double max_departure = 1 - std::cos(kFlatNormalTolerance);
+  for (const Vec3u& t : mesh.triangles) {
+    const Vec3d p0(mesh.positions[t.x]), p1(mesh.positions[t.y]), p2(mesh.positions[t.z]);
+    const Vec3d c = cross(p1 - p0, p2 - p0);
+    const double len = length(c);
+    if (!(len > 0) || !std::isfinite(len)) continue;  // never hit: its normals never shade
+    const Vec3d ng = c / len;
+    for (const uint32_t v : {t.x, t.y, t.z}) {
+      const Vec3d n(mesh.normals[v]);
+      const double n_len = length(n);
+      if (n_len == 0) continue;  // a zero normal shades with the face normal already
+      if (!(1 - std::abs(dot(n, ng)) / n_len <= max_departure)) return false;
+    }
+  }
+  return true;
+}
+
 void reverse_winding(Mesh& mesh) {
   for (Vec3u& t : mesh.triangles) std::swap(t.y, t.z);
 }

@@ -21,6 +21,15 @@ size_t remove_degenerate_triangles(Mesh& mesh, const std::string& source);
 /// (0, 0, 1). Indices must be in range.
 std::vector<Vec3f> compute_vertex_normals(const Mesh& mesh);
 
+/// True when the mesh's vertex normals add nothing to its faces: at every triangle with a
+/// non-zero area, each of its three vertex normals is zero or parallel or antiparallel to the
+/// face normal to within kFlatNormalTolerance radians (what flat-shaded meshes exported with
+/// per-face normals, and the built-in boxes and quads, carry). Interpolating such normals
+/// gives the face normal again, to rounding: a renderer may shade with the face normal
+/// instead. False for a mesh without normals. Indices must be in range.
+bool vertex_normals_are_flat(const Mesh& mesh);
+inline constexpr double kFlatNormalTolerance = 1e-6;
+
 /// Reverses the winding of every triangle, which swaps the front and back faces. Per-vertex
 /// normals are left as they are.
 void reverse_winding(Mesh& mesh);

@@ -2,9 +2,12 @@
 // Surface interactions (position, error bound, normals, UVs, facing) and ray spawning without
 // self-intersection for scenes scaled from 1e-3 to 1e5 and translated 1e4 from the origin.
 #include <cmath>
+#include <iterator>
+#include <limits>
 
 #include "core/accel/embree_scene.h"
 #include "core/accel/interaction.h"
+#include "core/scene/mesh_util.h"
 #include "tests/core/accel/accel_test_util.h"
 #include "tests/testing/testing.h"
 
@@ -96,6 +99,62 @@ TEST(Interaction, FallbacksWithoutAttributes) {
       EXPECT_FLOAT_EQ(si.uv.y, h->v);
     }
   }
+}
+
+TEST(Interaction, FlatVertexNormalsAreRecognized) {
+  // Normals equal (or opposite) to the face normals, or zero: flat. Anything tilted by more
+  // than the tolerance, or a mesh without normals: not.
+  Mesh box = nrlab::make_box(Vec3f(0.f), Vec3f(1, 2, 3));
+  ASSERT_FALSE(box.normals.empty());
+  EXPECT_TRUE(vertex_normals_are_flat(box));
+  Mesh rotated = box;
+  const Transform r = Transform::rotate(37.f, Vec3f(1, 2, 3));
+  for (auto& p : rotated.positions) p = r.point(p);
+  for (auto& n : rotated.normals) n = normalize(r.normal(n));
+  EXPECT_TRUE(vertex_normals_are_flat(rotated)) << "float rounding of a rotation is not a tilt";
+  Mesh flipped = one_triangle();
+  flipped.normals = {Vec3f(0, 0, -1), Vec3f(0, 0, 2), Vec3f(0.f)};
+  EXPECT_TRUE(vertex_normals_are_flat(flipped));
+  EXPECT_FALSE(vertex_normals_are_flat(one_triangle()));  // tilted normals (see above)
+  Mesh sphere = nrlab::make_icosphere(Vec3f(0.f), 1.f, 2);
+  EXPECT_FALSE(vertex_normals_are_flat(sphere));
+  Mesh none = box;
+  none.normals.clear();
+  EXPECT_FALSE(vertex_normals_are_flat(none));
+  // A tilt of 1e-5 rad is a normal, not rounding.
+  Mesh tilted = flipped;
+  tilted.normals = {Vec3f(0, 0, 1), Vec3f(0, 0, 1), normalize(Vec3f(1e-5f, 0, 1))};
+  EXPECT_FALSE(vertex_normals_are_flat(tilted));
+  // A zero-area triangle is never hit: its normals do not count.
+  Mesh with_degenerate = flipped;
+  with_degenerate.positions.push_back(Vec3f(5, 5, 5));
+  with_degenerate.normals.push_back(Vec3f(1, 0, 0));
+  with_degenerate.triangles.push_back(Vec3u(3, 3, 3));
+  EXPECT_TRUE(vertex_normals_are_flat(with_degenerate));
+
+  // The accelerator shades a flat mesh with its face normal, bit for bit (interpolating its
+  // normals would differ in the last bits at many points); it keeps tilted ones.
+  {
+    rotated.material = 0;
+    EmbreeScene accel(make_scene(rotated));
+    TestRng rng(5);
+    int hits = 0;
+    for (int i = 0; i < 200; ++i) {
+      const Vec3f o = rng.unit_vector() * 10.f;
+      Ray ray{o, rng.in_ball(0.3f) - o, 0.f, kInfinity};
+      std::optional<Hit> h = accel.intersect(ray);
+      if (!h) continue;
+      ++hits;
+      const SurfaceInteraction si = accel.interaction(ray, *h);
+      ASSERT_EQ(si.shading_n, si.n) << "ray " << i;
+    }
+    EXPECT_GT(hits, 150);
+  }
+  EmbreeScene accel(make_scene(one_triangle()));
+  Ray ray{Vec3f(0.5f, 0.25f, 3.f), Vec3f(0, 0, -1), 0.f, kInfinity};
+  std::optional<Hit> h = accel.intersect(ray);
+  ASSERT_TRUE(h);
+  EXPECT_LT(dot(accel.interaction(ray, *h).shading_n, h->normal), 0.999f);
 }
 
 TEST(Interaction, MirroredInstanceKeepsOutwardNormals) {
@@ -267,6 +326,30 @@ TEST(SpawnRay, OffsetsTowardsTheLeavingSide) {
   Ray to = spawn_ray_to(si, Vec3f(1, 2, 10));
   EXPECT_FLOAT_EQ(to.tmax, 1.f - kShadowEpsilon);
   EXPECT_NEAR(to.at(1.f).z, 10.f, 1e-5f);
+}
+
+TEST(SpawnRay, NextFloatsTowardIsNextFloatTowardPerComponent) {
+  // The vector form (SSE4.1 where the build has it) against the scalar one, every pair of
+  // special values in every lane, with different values in the other lanes.
+  const float inf = std::numeric_limits<float>::infinity();
+  const float values[] = {0.f, -0.f, 1.f, -1.f, 1e-45f, -1e-45f, 1e-38f, -1e-38f, 3.5e4f, -7e-3f,
+                          std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),
+                          inf, -inf, std::nanf("")};
+  const float dirs[] = {1.f, -1.f, 0.f, -0.f, 1e-30f, -inf, inf, std::nanf("")};
+  const size_t nv = std::size(values), nd = std::size(dirs);
+  int checked = 0;
+  for (size_t i = 0; i < nv; ++i)
+    for (size_t j = 0; j < nd; ++j) {
+      const Vec3f v(values[i], values[(i + 3) % nv], values[(i + 7) % nv]);
+      const Vec3f dir(dirs[j], dirs[(j + 1) % nd], dirs[(j + 5) % nd]);
+      const Vec3f got = next_floats_toward(v, dir);
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(float_to_bits(got[c]), float_to_bits(next_float_toward(v[c], dir[c])))
+            << "lane " << c << " v " << v[c] << " dir " << dir[c];
+        ++checked;
+      }
+    }
+  EXPECT_EQ(checked, static_cast<int>(3 * nv * nd));
 }
 
 }  // namespace

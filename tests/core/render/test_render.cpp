@@ -118,7 +118,7 @@ TEST(Renderer, WavefrontBatchesGiveTheImageOfOnePathAtATime) {
   // pixel's samples (7), with the inline Sobol and the generic sampler interface, on a scene
   // with glass, metal, textures and every kind of light and on the Cornell box.
   set_log_level(LogLevel::Warn);
-  for (const std::string scene : {(testing::source_dir() / "configs/scenes/example.yaml").string(),
+  for (const std::string& scene : {(testing::source_dir() / "configs/scenes/example.yaml").string(),
                                   std::string("builtin:cornell_box")}) {
     Fixture f = make_fixture(scene, {24, 20});
     RenderContext ctx = f.ctx();

@@ -139,7 +139,9 @@ TEST(AliasTable, ProbabilitiesAreTheNormalizedWeights) {
       EXPECT_FLOAT_EQ(t.pmf(static_cast<int>(i)), static_cast<float>(w[i] / sum));
       // Each u is one of 2^20 strides: frequencies are exact up to that resolution.
       EXPECT_NEAR(freq[i], w[i] / sum, 2.0 * w.size() / (1 << 20)) << "weight " << w[i];
-      if (w[i] == 0) EXPECT_EQ(freq[i], 0.0) << "an index of weight 0 was returned";
+      if (w[i] == 0) {
+        EXPECT_EQ(freq[i], 0.0) << "an index of weight 0 was returned";
+      }
     }
     // sample() reports the pmf of what it returns; u near 1 stays in range.
     for (float u : {0.f, 0.25f, 0.5f, 0.999f, 0x1.fffffep-1f, 0x1.fffffcp-1f}) {

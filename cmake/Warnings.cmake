@@ -12,3 +12,8 @@ add_library(nrlab_options INTERFACE)
 if(NRLAB_NATIVE)
   target_compile_options(nrlab_options INTERFACE -march=native)
 endif()
+# No errno from math functions (nrlab never reads it after one): sqrt is then one instruction
+# instead of a compare, a branch and a libm call for negative inputs, and FP code schedules
+# and vectorizes freely. No trapping FP either (nothing reads FP exception flags), so
+# branches over FP arithmetic may become selects. Neither changes any computed value.
+target_compile_options(nrlab_options INTERFACE -fno-math-errno -fno-trapping-math)

@@ -223,13 +223,14 @@ void EmbreeScene::occluded(std::span<const Ray> rays, std::span<uint8_t> occlude
   const Impl& im = *m_impl;
   std::atomic<int64_t> n_invalid{0};
   // Embree 3.13.5 bug: on a scene with instances, a coherent rtcOccluded16 after any
-  // incoherent one never returns (reproduced with plain Embree calls). The flag is only a
-  // hint, so packets drop it there; the stream API is not affected.
+  // incoherent one never returns (reproduced with plain Embree calls). The stream API, which
+  // cuts coherent streams into such packets itself, hangs the same way for some inputs. The
+  // flag is only a hint, so occlusion queries drop it on scenes with instances.
   const bool packets = im.options.batch_api == BatchApi::Packet;  // Auto: the stream API
-  const bool packet_coherent = coherent && im.n_instanced == 0;
+  const bool flag_coherent = coherent && im.n_instanced == 0;
   parallel_for(static_cast<int64_t>(rays.size()), kBatchGrain,
                [&](int64_t begin, int64_t end, int) {
-                 RTCIntersectContext ctx = make_context(packets ? packet_coherent : coherent);
+                 RTCIntersectContext ctx = make_context(flag_coherent);
                  int64_t invalid = 0;
                  if (!packets) {
                    StreamScratch& s = t_stream;

@@ -37,18 +37,6 @@ TrowbridgeReitz distribution(const Scene& scene, const Material& m, const Vec2f&
   return TrowbridgeReitz::from_roughness(unit_param(eval_roughness(scene, m, uv)));
 }
 
-/// A unit vector from `v`, or `fallback` when v is not finite or far from unit length.
-Vec3f unit_or(const Vec3f& v, const Vec3f& fallback) {
-  // Interaction normals arrive unit already (to a few ulps): those are kept as they are,
-  // without a square root and three divisions per shading point.
-  const float len2 = dot(v, v);
-  if (len2 >= 1 - 1e-6f && len2 <= 1 + 1e-6f) return v;
-  const float len = std::sqrt(len2);
-  // Interpolated normals are normalized upstream; anything this far off is garbage.
-  if (!std::isfinite(len) || len < 0.5f || len > 2.f) return fallback;
-  return v / len;
-}
-
 }  // namespace
 
 Bxdf make_bxdf(const Scene& scene, const Material& m, const Vec2f& uv) {
@@ -134,15 +122,9 @@ Bsdf::Bsdf(const Scene& scene, const SurfaceInteraction& si, const Material& mat
 }
 
 void Bsdf::init_frame(const Scene& scene, const SurfaceInteraction& si, const Material& material) {
-  m_ng = unit_or(si.n, Vec3f(0, 0, 1));
-  // Flat shading (shading_n is n, bit for bit: signed zeros matter to Frame::from_z) gives
-  // ns = m_ng: unit_or(n, m_ng) is m_ng whether or not it falls back, and m_ng faces itself.
-  // Skip the second normalization.
-  const bool flat = std::memcmp(&si.shading_n, &si.n, sizeof(Vec3f)) == 0;
-  Vec3f ns = flat ? m_ng : face_forward(unit_or(si.shading_n, m_ng), m_ng);
+  init_frame(si);
   if (material.normal_texture.valid())
-    if (auto mapped = normal_mapped_normal(scene, material, si)) ns = *mapped;
-  m_shading = Frame::from_z(ns);
+    if (auto mapped = normal_mapped_normal(scene, material, si)) m_shading = Frame::from_z(*mapped);
 }
 
 Bsdf::Bsdf(const Bxdf& bxdf, const Frame& shading, const Vec3f& geometric_normal)

@@ -29,11 +29,14 @@
 // Veach's shading-normal correction (the path tracer traces radiance only).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <optional>
 #include <string>
 #include <variant>
 
+#include "core/accel/hit.h"
 #include "core/bsdf/blinn_phong.h"
 #include "core/bsdf/bxdf_common.h"
 #include "core/bsdf/conductor.h"
@@ -51,7 +54,6 @@ namespace nrlab {
 
 struct Scene;
 struct Material;
-struct SurfaceInteraction;
 
 // --- The BSDF at a surface point ---------------------------------------------------------------
 
@@ -101,6 +103,9 @@ class Bsdf {
   /// MaterialBxdfs caches for untextured materials): the frame is built the same way.
   Bsdf(const Scene& scene, const SurfaceInteraction& si, const Material& material,
        const Bxdf& bxdf);
+  /// The same for a material without a normal texture (the frame comes from si alone),
+  /// inline: the path tracer builds one at every bounce.
+  Bsdf(const Bxdf& bxdf, const SurfaceInteraction& si) : m_bxdf(bxdf) { init_frame(si); }
 
   /// f(wo, wi) without the cosine; zero for specular lobes and across the geometric surface
   /// in the wrong sense (see the file comment).
@@ -133,11 +138,37 @@ class Bsdf {
                   const Vec3f& wi_local) const;
   /// The geometric and shading normals of Bsdf(scene, si) (the frame's part of it).
   void init_frame(const Scene& scene, const SurfaceInteraction& si, const Material& material);
+  /// init_frame() without a normal texture.
+  void init_frame(const SurfaceInteraction& si);
 
   Bxdf m_bxdf;
   Frame m_shading;
   Vec3f m_ng;
 };
+
+namespace bsdf_detail {
+/// A unit vector from `v`, or `fallback` when v is not finite or far from unit length.
+inline Vec3f unit_or(const Vec3f& v, const Vec3f& fallback) {
+  // Interaction normals arrive unit already (to a few ulps): those are kept as they are,
+  // without a square root and three divisions per shading point.
+  const float len2 = dot(v, v);
+  if (len2 >= 1 - 1e-6f && len2 <= 1 + 1e-6f) return v;
+  const float len = std::sqrt(len2);
+  // Interpolated normals are normalized upstream; anything this far off is garbage.
+  if (!std::isfinite(len) || len < 0.5f || len > 2.f) return fallback;
+  return v / len;
+}
+}  // namespace bsdf_detail
+
+inline void Bsdf::init_frame(const SurfaceInteraction& si) {
+  m_ng = bsdf_detail::unit_or(si.n, Vec3f(0, 0, 1));
+  // Flat shading (shading_n is n, bit for bit: signed zeros matter to Frame::from_z) gives
+  // ns = m_ng: unit_or(n, m_ng) is m_ng whether or not it falls back, and m_ng faces itself.
+  // Skip the second normalization.
+  const bool flat = std::memcmp(&si.shading_n, &si.n, sizeof(Vec3f)) == 0;
+  m_shading =
+      Frame::from_z(flat ? m_ng : face_forward(bsdf_detail::unit_or(si.shading_n, m_ng), m_ng));
+}
 
 // Inline: f(), pdf(), eval() and sample() each test every pair of directions.
 inline bool Bsdf::consistent(const Vec3f& wo, const Vec3f& wi, const Vec3f& wo_local,

@@ -10,14 +10,15 @@ MaterialBxdfs::MaterialBxdfs(const Scene& scene) : m_scene(&scene) {
   for (size_t m = 0; m < scene.materials.size(); ++m) {
     const Material& mat = scene.materials[m];
     // A constant material ignores uv: any point gives its BxDF.
-    if (bxdf_is_constant(mat)) m_constant[m] = make_bxdf(scene, mat, Vec2f(0.f));
+    if (bxdf_is_constant(mat)) m_constant[m].bxdf = make_bxdf(scene, mat, Vec2f(0.f));
+    m_constant[m].normal_mapped = mat.normal_texture.valid();
   }
 }
 
-Bsdf MaterialBxdfs::bsdf(const SurfaceInteraction& si) const {
+Bsdf MaterialBxdfs::textured_bsdf(const SurfaceInteraction& si) const {
   if (si.material >= 0 && static_cast<size_t>(si.material) < m_constant.size()) {
     const auto m = static_cast<size_t>(si.material);
-    if (const std::optional<Bxdf>& b = m_constant[m])
+    if (const std::optional<Bxdf>& b = m_constant[m].bxdf)
       return Bsdf(*m_scene, si, m_scene->materials[m], *b);
   }
   return Bsdf(*m_scene, si);
@@ -25,7 +26,7 @@ Bsdf MaterialBxdfs::bsdf(const SurfaceInteraction& si) const {
 
 size_t MaterialBxdfs::constant_count() const {
   size_t n = 0;
-  for (const auto& b : m_constant) n += b.has_value() ? 1 : 0;
+  for (const auto& e : m_constant) n += e.bxdf.has_value() ? 1 : 0;
   return n;
 }
 

@@ -17,7 +17,7 @@ struct PathTracerBenchOptions {
   int max_depth =
       8;  ///< bounces; Embree's tutorial gets the same --max-path-length (1 = direct light)
   int threads = 2;
-  int repetitions = 2;                           ///< timed runs per figure (best reported)
+  int repetitions = 3;                           ///< timed runs per figure (best reported)
   std::string embree_pathtracer = "pathtracer";  ///< the tutorial binary ("" to skip)
 };
 

@@ -51,7 +51,7 @@ int bench_pathtracer(const Args& args) {
   o.width = o.height = parse_int_option(args, "size", quick ? 128 : 512, 8, 8192);
   o.spp = parse_int_option(args, "spp", quick ? 8 : 64, 1, 1 << 20);
   o.max_depth = parse_int_option(args, "max-depth", 8, 1, 1024);
-  o.repetitions = parse_int_option(args, "repetitions", quick ? 1 : 2, 1, 1000);
+  o.repetitions = parse_int_option(args, "repetitions", quick ? 1 : 3, 1, 1000);
   o.threads = args.threads ? (*args.threads == 0 ? hardware_threads() : *args.threads) : 2;
   if (auto scene = args.option("scene")) o.scene = *scene;
   if (auto bin = args.option("embree-pathtracer")) o.embree_pathtracer = *bin;
@@ -107,7 +107,7 @@ void register_bench_command(CommandRegistry& r) {
         "Usage: nrlab bench embree [--quick] [--size N] [--repetitions N] [--triangles N] "
         "[--threads N]\n"
         "       nrlab bench pathtracer [--quick] [--size N] [--spp N] [--max-depth N] [--threads "
-        "N]\n"
+        "N] [--repetitions N]\n"
         "                              [--scene SPEC] [--embree-pathtracer BIN]\n"
         "       nrlab bench hashgrid [--quick] [--batch N] [--reference-batch N] [--repetitions N]\n"
         "       nrlab bench training [--quick] [--batch N] [--config FILE] [--no-image-fit]\n\n"
@@ -122,7 +122,9 @@ void register_bench_command(CommandRegistry& r) {
         "--spp (64) and --max-depth (8) on --threads (2): paths/s and rays/s; the time the\n"
         "effect analysis saves; the wavefront against one path at a time; raw Embree throughput\n"
         "on the path tracer's recorded rays (timed in the same turns as the renders, over as\n"
-        "many rays as a render traces) and the ratio (goal >= 0.6); and Embree's tutorial\n"
+        "many rays as a render traces) and the ratio (goal >= 0.6), each the best of\n"
+        "--repetitions turns (default 3: this figure moves with the machine's load); and\n"
+        "Embree's tutorial\n"
         "`pathtracer` (embree-tools) on the scene\n"
         "exported as OBJ with a point light in place of the area light, time per sample per "
         "pixel.\n\n"

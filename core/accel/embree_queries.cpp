@@ -223,9 +223,10 @@ void EmbreeScene::occluded(std::span<const Ray> rays, std::span<uint8_t> occlude
   const Impl& im = *m_impl;
   std::atomic<int64_t> n_invalid{0};
   // Embree 3.13.5 bug: on a scene with instances, a coherent rtcOccluded16 after any
-  // incoherent one never returns (reproduced with plain Embree calls). The stream API, which
-  // cuts coherent streams into such packets itself, hangs the same way for some inputs. The
-  // flag is only a hint, so occlusion queries drop it on scenes with instances.
+  // incoherent one never returns (reproduced with plain Embree calls). A coherent
+  // rtcOccluded1M hung too (EmbreeScene.SingleAndBatchedAgree, every run, once this file was
+  // built with -fno-math-errno; why that build reaches it is not known). The flag is only a
+  // hint, so occlusion queries drop it on scenes with instances, whichever API they use.
   const bool packets = im.options.batch_api == BatchApi::Packet;  // Auto: the stream API
   const bool flag_coherent = coherent && im.n_instanced == 0;
   parallel_for(static_cast<int64_t>(rays.size()), kBatchGrain,

@@ -1,7 +1,5 @@
 #include "core/bsdf/bsdf.h"
 
-#include <cstring>
-
 #include "core/accel/hit.h"
 #include "core/base/check.h"
 #include "core/base/format.h"

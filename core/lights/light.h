@@ -69,6 +69,15 @@ struct LightLiSample {
   Vec3f n_light{0.f};
 };
 
+/// A light chosen and sampled ahead, for one of many shading points at once
+/// (LightSet::choose_and_sample()).
+struct LightChoice {
+  int64_t light = -1;  ///< what choose() gave: the light, or -1 for nullopt
+  float pmf = 0.f;     ///< and its probability
+  std::optional<LightLiSample> sample;  ///< what sample_li() gave for that light
+  bool nan = false;  ///< sample_li() dropped a non-finite sample (for the counters)
+};
+
 /// The scene's lights and a power-proportional light selection distribution.
 class LightSet {
  public:
@@ -111,6 +120,18 @@ class LightSet {
   /// map its texels by luminance times solid angle, then the texel uniformly by solid angle.
   std::optional<LightLiSample> sample_li(size_t light, const LightSampleContext& ctx,
                                          const Vec2f& u) const;
+  /// For every i < n with active[i]: choose(u_light[i]), then sample_li() of that light at
+  /// ctx[i] with u = (u_point_x[i], u_point_y[i]), into out[i], bit for bit what those two
+  /// calls give; entries that are not active are left as they are. Untextured area lights
+  /// (the common case) are sampled eight points per AVX2 instruction, the rest one at a time.
+  /// Counts nothing: count_choice() counts an entry that is used as sample_li() would have.
+  void choose_and_sample(size_t n, const LightSampleContext* ctx, const float* u_light,
+                         const float* u_point_x, const float* u_point_y, const uint8_t* active,
+                         LightChoice* out) const;
+  /// Adds a used choose_and_sample() entry to this thread's sample counts (see
+  /// flush_thread_counters()), as the sample_li() call it stands for would have.
+  static void count_choice(const LightChoice& choice);
+
   /// Solid-angle pdf that sample_li() would have produced `wi` towards the area light point hit
   /// at `p_light` (for MIS on BSDF-sampled hits); without the light choice. Area lights:
   /// d^2 / (|cos theta_light| A), 0 from behind a one-sided emitter; the light's own normal is

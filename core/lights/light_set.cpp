@@ -2,6 +2,11 @@
 // PowerLightSampler) and dispatches per kind. The kinds live in their own files.
 #include <atomic>
 #include <cmath>
+#include <cstddef>
+
+#ifdef __AVX2__
+#include <immintrin.h>
+#endif
 
 #include "core/base/check.h"
 #include "core/base/error.h"
@@ -152,6 +157,19 @@ struct LightSet::Impl {
   AliasTable choice;  ///< light selection by power, in constant time
   int64_t environment = -1;
   std::vector<InstanceLights> instances;
+  /// Per area light, what choose_and_sample()'s vector lanes read: corners, normal, area,
+  /// radiance, and whether the lanes may sample it (an untextured emitter of non-black,
+  /// finite radiance) and it is two-sided. Indexed like `area` (area lights come first, so
+  /// also by light index).
+  struct PackedArea {
+    float p[9];
+    float n[3];
+    float area;
+    float L[3];
+    int32_t lanes_ok;
+    int32_t double_sided;
+  };
+  std::vector<PackedArea> packed;
 
   Impl() = default;
   // Area lights point into emitters and uvs: no copies.
@@ -166,6 +184,16 @@ struct LightSet::Impl {
     NR_CHECK(light, <, lights.size());
     return lights[light];
   }
+  /// LightSet::sample_li() without the counting; `nan` is set when a non-finite sample was
+  /// dropped.
+  std::optional<LightLiSample> sample_li(size_t light, const LightSampleContext& ctx,
+                                         const Vec2f& u, bool& nan) const;
+#ifdef __AVX2__
+  /// choose_and_sample() for up to eight consecutive entries (`lanes` of them).
+  void choose_and_sample8(const LightSampleContext* ctx, const float* u_light,
+                          const float* u_point_x, const float* u_point_y, const uint8_t* active,
+                          size_t lanes, LightChoice* out) const;
+#endif
 };
 
 void LightSet::Impl::build_area_lights(const Scene& scene) {
@@ -231,6 +259,15 @@ void LightSet::Impl::build_area_lights(const Scene& scene) {
         uv = &uvs.back();
       }
       area.emplace_back(g->p, g->n, g->area, e, uv);
+      PackedArea& pa = packed.emplace_back();
+      for (int c = 0; c < 3; ++c) {
+        for (int k = 0; k < 3; ++k) pa.p[3 * c + k] = g->p[static_cast<size_t>(c)][k];
+        pa.n[c] = g->n[c];
+        pa.L[c] = e->radiance[c];
+      }
+      pa.area = g->area;
+      pa.lanes_ok = !e->texture && is_finite(e->radiance) && !is_black(e->radiance);
+      pa.double_sided = e->double_sided;
       lights.push_back({LightKind::Area, static_cast<uint32_t>(area.size() - 1)});
     }
   }
@@ -376,39 +413,211 @@ float LightSet::choice_pmf(size_t light) const {
   return m_impl->choice.pmf(static_cast<int>(light));
 }
 
-std::optional<LightLiSample> LightSet::sample_li(size_t light, const LightSampleContext& ctx,
-                                                 const Vec2f& u) const {
-  const Impl& im = *m_impl;
-  const Impl::Ref& r = im.ref(light);
+std::optional<LightLiSample> LightSet::Impl::sample_li(size_t light, const LightSampleContext& ctx,
+                                                       const Vec2f& u, bool& nan) const {
+  const Ref& r = ref(light);
   // Initialized from the light's own result (no copy of the sample into a second optional).
   std::optional<LightLiSample> s = [&]() -> std::optional<LightLiSample> {
     switch (r.kind) {
       case LightKind::Area:
-        return im.area[r.index].sample_li(ctx, u);
+        return area[r.index].sample_li(ctx, u);
       case LightKind::Point:
-        return im.points[r.index].sample_li(ctx);
+        return points[r.index].sample_li(ctx);
       case LightKind::Spot:
-        return im.spots[r.index].sample_li(ctx);
+        return spots[r.index].sample_li(ctx);
       case LightKind::Directional:
-        return im.directionals[r.index].sample_li(ctx);
+        return directionals[r.index].sample_li(ctx);
       case LightKind::ConstantEnvironment:
-        return im.constant_env->sample_li(ctx, u);
+        return constant_env->sample_li(ctx, u);
       case LightKind::ImageEnvironment:
-        return im.image_env->sample_li(ctx, u);
+        return image_env->sample_li(ctx, u);
     }
     return std::nullopt;
   }();
   // The last line of defence: a NaN or infinite sample (a bug or degenerate input, e.g. a NaN
   // shading point) is counted and dropped rather than poisoning a pixel.
-  bool nan = false;
   if (s && !(is_finite(s->L) && is_finite(s->wi) && is_finite(s->p_light) &&
              std::isfinite(s->pdf) && s->pdf > 0)) {
     nan = true;
     s.reset();
   }
   if (s && is_black(s->L)) s.reset();
+  return s;
+}
+
+std::optional<LightLiSample> LightSet::sample_li(size_t light, const LightSampleContext& ctx,
+                                                 const Vec2f& u) const {
+  bool nan = false;
+  std::optional<LightLiSample> s = m_impl->sample_li(light, ctx, u, nan);
   t_counts.count(s.has_value(), nan);
   return s;
+}
+
+void LightSet::count_choice(const LightChoice& choice) {
+  if (choice.light >= 0) t_counts.count(choice.sample.has_value(), choice.nan);
+}
+
+#ifdef __AVX2__
+// The vector lanes repeat AliasTable::sample(), AreaLight::sample_li() and the checks of
+// Impl::sample_li() operation for operation, so each lane rounds as the scalar code does:
+// this file and area_light.cpp are compiled without floating-point contraction (no fused
+// multiply-adds that one side would form and the other not; core/CMakeLists.txt).
+void LightSet::Impl::choose_and_sample8(const LightSampleContext* ctx, const float* u_light,
+                                        const float* u_point_x, const float* u_point_y,
+                                        const uint8_t* active, size_t lanes,
+                                        LightChoice* out) const {
+  static_assert(sizeof(AliasTable::Bin) == 12 && offsetof(AliasTable::Bin, keep) == 0 &&
+                offsetof(AliasTable::Bin, pmf) == 4 && offsetof(AliasTable::Bin, alias) == 8);
+  static_assert(sizeof(PackedArea) == 18 * sizeof(float));
+  // The lanes' inputs side by side; lanes past `lanes` or inactive are off (zeros).
+  alignas(32) float a_u[8], a_x[8], a_y[8], a_px[8], a_py[8], a_pz[8];
+  int on = 0;
+  for (size_t k = 0; k < 8; ++k) {
+    const bool lane_on = k < lanes && active[k];
+    on |= static_cast<int>(lane_on) << k;
+    a_u[k] = lane_on ? u_light[k] : 0.f;
+    a_x[k] = lane_on ? u_point_x[k] : 0.f;
+    a_y[k] = lane_on ? u_point_y[k] : 0.f;
+    a_px[k] = lane_on ? ctx[k].p.x : 0.f;
+    a_py[k] = lane_on ? ctx[k].p.y : 0.f;
+    a_pz[k] = lane_on ? ctx[k].p.z : 0.f;
+  }
+  if (!on) return;
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256i izero = _mm256_setzero_si256();
+
+  // AliasTable::sample(): bin, keep or alias, probability; chosen when pmf > 0.
+  const std::span<const AliasTable::Bin> bins = choice.bins();
+  const float* bin_f = reinterpret_cast<const float*>(bins.data());
+  const int* bin_i = reinterpret_cast<const int*>(bins.data());
+  const int n_bins = static_cast<int>(bins.size());
+  const __m256 scaled = _mm256_mul_ps(_mm256_load_ps(a_u), _mm256_set1_ps(static_cast<float>(n_bins)));
+  // Clamped to [0, n - 1] (u in [0, 1) only needs the upper clamp, as sample() has).
+  const __m256i bin = _mm256_max_epi32(
+      izero, _mm256_min_epi32(_mm256_cvttps_epi32(scaled), _mm256_set1_epi32(n_bins - 1)));
+  const __m256i bin_off = _mm256_mullo_epi32(bin, _mm256_set1_epi32(3));
+  const __m256 keep = _mm256_i32gather_ps(bin_f, bin_off, 4);
+  const __m256i alias = _mm256_i32gather_epi32(bin_i + 2, bin_off, 4);
+  const __m256 keep_own = _mm256_cmp_ps(_mm256_sub_ps(scaled, _mm256_cvtepi32_ps(bin)), keep, _CMP_LT_OQ);
+  const __m256i index = _mm256_blendv_epi8(alias, bin, _mm256_castps_si256(keep_own));
+  const __m256 pmf = _mm256_i32gather_ps(bin_f + 1, _mm256_mullo_epi32(index, _mm256_set1_epi32(3)), 4);
+  const int chosen = _mm256_movemask_ps(_mm256_cmp_ps(pmf, zero, _CMP_GT_OQ)) & on;
+
+  // The area lights the lanes sample (others go to the scalar code).
+  const __m256i is_area = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(packed.size())), index);
+  const __m256i light = _mm256_and_si256(index, is_area);  // a valid row for every lane
+  const __m256i row = _mm256_mullo_epi32(light, _mm256_set1_epi32(18));
+  const float* pf = reinterpret_cast<const float*>(packed.data());
+  const int* pi = reinterpret_cast<const int*>(packed.data());
+  auto field = [&](int f) { return _mm256_i32gather_ps(pf + f, row, 4); };
+  const __m256i lanes_ok = _mm256_and_si256(is_area, _mm256_i32gather_epi32(pi + 16, row, 4));
+  int vector = chosen & _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(lanes_ok, izero)));
+
+  // AreaLight::sample_li(): a uniform point of the triangle (square_to_uniform_triangle()).
+  const __m256 ux = _mm256_load_ps(a_x), uy = _mm256_load_ps(a_y);
+  const __m256 half = _mm256_set1_ps(0.5f);
+  const __m256 h0 = _mm256_mul_ps(half, ux), h1 = _mm256_mul_ps(half, uy);
+  const __m256 above = _mm256_cmp_ps(uy, ux, _CMP_GT_OQ);
+  const __m256 b0 = _mm256_blendv_ps(_mm256_sub_ps(ux, h1), h0, above);
+  const __m256 b1 = _mm256_blendv_ps(h1, _mm256_sub_ps(uy, h0), above);
+  const __m256 b2 = _mm256_max_ps(_mm256_sub_ps(_mm256_sub_ps(_mm256_set1_ps(1.f), b0), b1), zero);
+  auto corner_mix = [&](int c) {
+    return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(field(c), b0), _mm256_mul_ps(field(3 + c), b1)),
+                         _mm256_mul_ps(field(6 + c), b2));
+  };
+  const __m256 px = corner_mix(0), py = corner_mix(1), pz = corner_mix(2);
+  // direction_to(): the float path where the squared distance is well inside float's range.
+  const __m256 dx = _mm256_sub_ps(px, _mm256_load_ps(a_px));
+  const __m256 dy = _mm256_sub_ps(py, _mm256_load_ps(a_py));
+  const __m256 dz = _mm256_sub_ps(pz, _mm256_load_ps(a_pz));
+  const __m256 len2 =
+      _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
+  vector &= _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(len2, _mm256_set1_ps(1e-30f), _CMP_GT_OQ),
+                                             _mm256_cmp_ps(len2, _mm256_set1_ps(1e30f), _CMP_LT_OQ)));
+  const __m256 len = _mm256_sqrt_ps(len2);
+  const __m256 inv = _mm256_div_ps(_mm256_set1_ps(1.f), len);
+  const __m256 wx = _mm256_mul_ps(dx, inv), wy = _mm256_mul_ps(dy, inv), wz = _mm256_mul_ps(dz, inv);
+  // The emitting side, the solid-angle density.
+  const __m256 sign = _mm256_set1_ps(-0.f);
+  const __m256 cos_light = _mm256_xor_ps(
+      sign, _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(field(9), wx), _mm256_mul_ps(field(10), wy)),
+                          _mm256_mul_ps(field(11), wz)));
+  const __m256 two_sided =
+      _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_i32gather_epi32(pi + 17, row, 4), izero));
+  const __m256 side_ok = _mm256_or_ps(two_sided, _mm256_cmp_ps(cos_light, zero, _CMP_GT_OQ));
+  const __m256 pdf = _mm256_div_ps(len2, _mm256_mul_ps(_mm256_andnot_ps(sign, cos_light), field(12)));
+  const __m256 inf = _mm256_set1_ps(kInfinity);
+  auto finite = [&](__m256 v) { return _mm256_cmp_ps(_mm256_andnot_ps(sign, v), inf, _CMP_LT_OQ); };
+  const __m256 pdf_ok = _mm256_and_ps(finite(pdf), _mm256_cmp_ps(pdf, zero, _CMP_GT_OQ));
+  const int valid = _mm256_movemask_ps(_mm256_and_ps(side_ok, pdf_ok));
+  // Impl::sample_li()'s checks (the radiance is finite and not black: lanes_ok).
+  const int all_finite = _mm256_movemask_ps(_mm256_and_ps(
+      _mm256_and_ps(_mm256_and_ps(finite(wx), finite(wy)), _mm256_and_ps(finite(wz), finite(px))),
+      _mm256_and_ps(finite(py), finite(pz))));
+
+  alignas(32) float o_pmf[8], o_wx[8], o_wy[8], o_wz[8], o_px[8], o_py[8], o_pz[8], o_pdf[8], o_len[8];
+  alignas(32) int o_light[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(o_light), index);
+  _mm256_store_ps(o_pmf, pmf);
+  _mm256_store_ps(o_wx, wx);
+  _mm256_store_ps(o_wy, wy);
+  _mm256_store_ps(o_wz, wz);
+  _mm256_store_ps(o_px, px);
+  _mm256_store_ps(o_py, py);
+  _mm256_store_ps(o_pz, pz);
+  _mm256_store_ps(o_pdf, pdf);
+  _mm256_store_ps(o_len, len);
+  for (size_t k = 0; k < 8; ++k) {
+    if (!(on >> k & 1)) continue;
+    LightChoice& c = out[k];
+    c = LightChoice{};
+    if (!(chosen >> k & 1)) continue;
+    c.light = o_light[k];
+    c.pmf = o_pmf[k];
+    if (!(vector >> k & 1)) {
+      // Another kind of light, a textured one, or a distance for the double-precision path.
+      c.sample = sample_li(static_cast<size_t>(o_light[k]), ctx[k], {u_point_x[k], u_point_y[k]},
+                           c.nan);
+      continue;
+    }
+    if (!(valid >> k & 1)) continue;
+    if (!(all_finite >> k & 1)) {
+      c.nan = true;
+      continue;
+    }
+    const PackedArea& a = packed[static_cast<size_t>(o_light[k])];
+    LightLiSample& s = c.sample.emplace();
+    s.L = Rgb(a.L[0], a.L[1], a.L[2]);
+    s.wi = Vec3f(o_wx[k], o_wy[k], o_wz[k]);
+    s.pdf = o_pdf[k];
+    s.p_light = Vec3f(o_px[k], o_py[k], o_pz[k]);
+    s.distance = o_len[k];
+    s.n_light = Vec3f(a.n[0], a.n[1], a.n[2]);
+  }
+}
+#endif
+
+void LightSet::choose_and_sample(size_t n, const LightSampleContext* ctx, const float* u_light,
+                                 const float* u_point_x, const float* u_point_y,
+                                 const uint8_t* active, LightChoice* out) const {
+  const Impl& im = *m_impl;
+  size_t i = 0;
+#ifdef __AVX2__
+  if (!im.packed.empty())
+    for (; i < n; i += 8)
+      im.choose_and_sample8(ctx + i, u_light + i, u_point_x + i, u_point_y + i, active + i,
+                            std::min<size_t>(8, n - i), out + i);
+#endif
+  for (; i < n; ++i) {
+    if (!active[i]) continue;
+    LightChoice& c = out[i];
+    c = LightChoice{};
+    if (auto chosen = choose(u_light[i])) {
+      c.light = static_cast<int64_t>(chosen->first);
+      c.pmf = chosen->second;
+      c.sample = im.sample_li(chosen->first, ctx[i], {u_point_x[i], u_point_y[i]}, c.nan);
+    }
+  }
 }
 
 float LightSet::pdf_li(size_t light, const LightSampleContext& ctx, const Vec3f& wi,

@@ -42,12 +42,15 @@ class AliasTable {
   /// weight(index) / sum of the weights (1 / n each for all-zero weights).
   float pmf(int index) const { return m_bins[static_cast<size_t>(index)].pmf; }
 
- private:
   struct Bin {
     float keep = 1;  ///< the probability, within the bin, of keeping its own index
     float pmf = 0;
     int alias = 0;
   };
+  /// The bins, for code that repeats sample() several lanes at a time.
+  std::span<const Bin> bins() const { return m_bins; }
+
+ private:
   std::vector<Bin> m_bins;
 };
 

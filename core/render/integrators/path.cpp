@@ -13,7 +13,10 @@
 // wavefront path_li_batch (what the renderer uses, render.batch paths at a time) hands every
 // bounce's rays and then its shadow rays to Embree as one batch, which keeps Embree's code and
 // data hot and lets it trace 16-wide packets (bench pathtracer: about 25% more rays/s on the
-// Cornell box). Both give the same bits.
+// Cornell box). With the sobol sampler it also makes each chunk of paths' surface
+// interactions and light samples ahead of their bounces, the light samples eight per AVX2
+// instruction (LightSet::choose_and_sample(), bit for bit the scalar calls; about 11% less
+// render time on the Cornell box). Both drivers give the same bits.
 #include <array>
 #include <cmath>
 #include <optional>
@@ -89,6 +92,14 @@ struct ShadowTest {
   Rgb contribution;
 };
 
+/// What the wavefront made ahead for one path's bounce (path_li_batch): the surface
+/// interaction of its hit and, when the bounce may sample a light, the light's choice and
+/// sample, the same bits path_bounce's own calls would give.
+struct BounceAhead {
+  const SurfaceInteraction* si;
+  const LightChoice* light;  ///< null: path_bounce chooses and samples itself
+};
+
 /// One bounce of one path, given what its ray found (`hit`, or nothing): adds the emission
 /// seen, and unless the path ends there, samples a light (setting `shadow` when that sample
 /// needs a shadow ray; the caller traces it and adds the contribution when unoccluded) and the
@@ -102,7 +113,8 @@ struct ShadowTest {
 template <uint32_t F, class SamplerT>
 bool path_bounce(const PathOptions& o, const MaterialBxdfs& bxdfs, PathState& s,
                  const std::optional<Hit>& hit, SamplerT& sampler, const RenderContext& ctx,
-                 IntegratorCounters& counters, std::optional<ShadowTest>& shadow) {
+                 IntegratorCounters& counters, std::optional<ShadowTest>& shadow,
+                 const BounceAhead* ahead = nullptr) {
   constexpr bool kHasArea = (F & kArea) != 0;
   constexpr bool kHasDelta = (F & kDelta) != 0;
   constexpr bool kHasEnv = (F & kEnv) != 0;
@@ -150,7 +162,8 @@ bool path_bounce(const PathOptions& o, const MaterialBxdfs& bxdfs, PathState& s,
     }
     return false;
   }
-  SurfaceInteraction si = ctx.accel.interaction(ray, *hit);
+  std::optional<SurfaceInteraction> own_si;
+  const SurfaceInteraction& si = ahead ? *ahead->si : own_si.emplace(ctx.accel.interaction(ray, *hit));
   if (depth == 0) s.alpha = 1.f;
 
   // --- Emission of a hit area light ----------------------------------------------------------
@@ -184,11 +197,21 @@ bool path_bounce(const PathOptions& o, const MaterialBxdfs& bxdfs, PathState& s,
     const float u_light = sampler.get_1d();
     const Vec2f u_point = sampler.get_2d();
     if (bsdf.has_non_specular() && o.strategy != Strategy::Bsdf) {
-      if (auto chosen = lights.choose(u_light)) {
+      const LightChoice* made = ahead ? ahead->light : nullptr;
+      std::optional<std::pair<size_t, float>> chosen;
+      if (!made)
+        chosen = lights.choose(u_light);
+      else if (made->light >= 0)
+        chosen.emplace(static_cast<size_t>(made->light), made->pmf);
+      if (chosen) {
         auto [light, pmf] = *chosen;
-        LightSampleContext lctx{si.p, si.n, si.p_error};
         ++counters.light_samples;
-        if (auto ls = lights.sample_li(light, lctx, u_point);
+        std::optional<LightLiSample> own_ls;
+        if (made)
+          LightSet::count_choice(*made);
+        else
+          own_ls = lights.sample_li(light, {si.p, si.n, si.p_error}, u_point);
+        if (const std::optional<LightLiSample>& ls = made ? made->sample : own_ls;
             ls && ls->pdf > 0 && max_component(ls->L) > 0) {
           const Bsdf::Eval e = bsdf.eval(wo, ls->wi);
           Rgb f = e.f * std::fabs(dot(ls->wi, ns));
@@ -303,7 +326,16 @@ struct WavefrontScratch {
   std::vector<Rgb> shadow_contribution;
   std::vector<uint8_t> occluded;
   std::vector<float> draws;  ///< kBounceDimensions values per live path (sobol), by coordinate
+  // One chunk of a bounce's paths made ahead (path_li_batch): interactions, light samples.
+  std::vector<SurfaceInteraction> si;
+  std::vector<LightSampleContext> light_ctx;
+  std::vector<LightChoice> light;
+  std::vector<uint8_t> wants_light;
 };
+
+/// Paths per chunk whose interactions and light samples are made ahead of their bounces: the
+/// records stay in the L1 cache until the bounces read them.
+constexpr size_t kAheadChunk = 64;
 thread_local WavefrontScratch t_wavefront;
 
 /// The draws path_bounce makes, in its order: with lights a 1D draw (light choice), 2D (light
@@ -354,27 +386,63 @@ void path_li_batch(const PathOptions& o, const MaterialBxdfs& bxdfs, std::span<c
     w.shadow_owner.clear();
     w.shadow_contribution.clear();
     constexpr bool kPredraw = std::is_same_v<SamplerT, SobolSampler>;
-    if constexpr (kPredraw) predraw_bounce<F>(w.active, samplers, w.draws);
-    for (size_t k = 0; k < m; ++k) {
-      const uint32_t i = w.active[k];
-      std::optional<ShadowTest> shadow;
-      bool more;
-      if constexpr (kPredraw) {
-        // A path that goes on has used exactly this bounce's dimensions; one that ended
-        // draws no more.
-        PredrawnSampler pre{w.draws.data() + k, m};
-        more = path_bounce<F>(o, bxdfs, w.paths[i], w.hits[k], pre, ctx, counters, shadow);
-        static_cast<SobolSampler&>(*samplers[i]).skip_dimensions(kBounceDimensions<F>);
-      } else {
-        more = path_bounce<F>(o, bxdfs, w.paths[i], w.hits[k], static_cast<SamplerT&>(*samplers[i]),
-                              ctx, counters, shadow);
-      }
+    auto bounce_done = [&](uint32_t i, bool more, const std::optional<ShadowTest>& shadow) {
       if (shadow) {
         w.shadow_rays.push_back(shadow->ray);
         w.shadow_owner.push_back(i);
         w.shadow_contribution.push_back(shadow->contribution);
       }
       if (more) w.next.push_back(i);
+    };
+    if constexpr (kPredraw) {
+      predraw_bounce<F>(w.active, samplers, w.draws);
+      // In chunks: the interactions of the chunk's hits, then (with lights) their light
+      // choices and samples in one call that samples area lights eight at a time, from the
+      // draws path_bounce would make (coordinates 0, 1, 2 of the bounce), then the bounces.
+      w.si.resize(kAheadChunk);
+      w.light_ctx.resize(kAheadChunk);
+      w.light.resize(kAheadChunk);
+      w.wants_light.resize(kAheadChunk);
+      constexpr bool kHasLights = (F & (kArea | kDelta | kEnv)) != 0;
+      for (size_t k0 = 0; k0 < m; k0 += kAheadChunk) {
+        const size_t kn = std::min(kAheadChunk, m - k0);
+        for (size_t j = 0; j < kn; ++j) {
+          const std::optional<Hit>& hit = w.hits[k0 + j];
+          const PathState& p = w.paths[w.active[k0 + j]];
+          w.wants_light[j] = 0;
+          if (!hit) continue;
+          const SurfaceInteraction& si = w.si[j] = ctx.accel.interaction(p.ray, *hit);
+          if (kHasLights && p.depth < o.max_depth && o.strategy != Strategy::Bsdf) {
+            w.light_ctx[j] = {si.p, si.n, si.p_error};
+            w.wants_light[j] = 1;
+          }
+        }
+        if constexpr (kHasLights)
+          ctx.lights->choose_and_sample(kn, w.light_ctx.data(), w.draws.data() + k0,
+                                        w.draws.data() + m + k0, w.draws.data() + 2 * m + k0,
+                                        w.wants_light.data(), w.light.data());
+        for (size_t j = 0; j < kn; ++j) {
+          const size_t k = k0 + j;
+          const uint32_t i = w.active[k];
+          std::optional<ShadowTest> shadow;
+          const BounceAhead ahead{&w.si[j], w.wants_light[j] ? &w.light[j] : nullptr};
+          // A path that goes on has used exactly this bounce's dimensions; one that ended
+          // draws no more.
+          PredrawnSampler pre{w.draws.data() + k, m};
+          const bool more =
+              path_bounce<F>(o, bxdfs, w.paths[i], w.hits[k], pre, ctx, counters, shadow, &ahead);
+          static_cast<SobolSampler&>(*samplers[i]).skip_dimensions(kBounceDimensions<F>);
+          bounce_done(i, more, shadow);
+        }
+      }
+    } else {
+      for (size_t k = 0; k < m; ++k) {
+        const uint32_t i = w.active[k];
+        std::optional<ShadowTest> shadow;
+        const bool more = path_bounce<F>(o, bxdfs, w.paths[i], w.hits[k],
+                                         static_cast<SamplerT&>(*samplers[i]), ctx, counters, shadow);
+        bounce_done(i, more, shadow);
+      }
     }
     if (!w.shadow_rays.empty()) {
       w.occluded.resize(w.shadow_rays.size());

@@ -3,11 +3,13 @@
 // power-proportional choice, the (instance, triangle) -> area light map (zero-area and
 // non-emissive triangles are no lights), one-sided emission against core/accel's hit normals,
 // input errors, counters, and a set that outlives its scene.
+#include <bit>
 #include <cmath>
 #include <set>
 
 #include "core/accel/embree_scene.h"
 #include "core/base/error.h"
+#include "core/base/format.h"
 #include "core/base/stats.h"
 #include "core/lights/light.h"
 #include "core/scene/primitives.h"
@@ -331,6 +333,114 @@ TEST(LightSet, CountsSamplesInBatches) {
   EXPECT_EQ(counter("lights.samples").value() - samples, 2001);
   EXPECT_EQ(counter("lights.samples_rejected").value() - rejected, 1001);
   EXPECT_EQ(counter("lights.nans_caught").value() - nans, 0);
+}
+
+uint32_t bits(float v) {
+  return std::bit_cast<uint32_t>(v);
+}
+
+/// choose_and_sample() against choose() then sample_li() on each entry: the same light, pmf
+/// and sample to the bit (its vector lanes repeat the scalar arithmetic), inactive entries
+/// untouched, and count_choice() counting what sample_li() counted.
+void expect_choose_and_sample_is_scalar(const Scene& scene, std::vector<LightSampleContext> ctx,
+                                        uint64_t seed) {
+  LightSet lights(scene);
+  Pcg32 rng(seed, 1);
+  const size_t n = ctx.size();
+  std::vector<float> u_light(n), ux(n), uy(n);
+  std::vector<uint8_t> active(n);
+  for (size_t i = 0; i < n; ++i) {
+    u_light[i] = rng.next_float();
+    ux[i] = rng.next_float();
+    uy[i] = rng.next_float();
+    active[i] = rng.next_float() < 0.85f;
+  }
+  // Corners of the unit square among the draws (the triangle map's edges and vertices).
+  for (size_t i = 0; i < std::min<size_t>(n, 8); ++i) {
+    ux[i] = (i & 1) ? 0.f : 0.99999994f;
+    uy[i] = (i & 2) ? 0.f : ux[i];
+  }
+  std::vector<LightChoice> out(n);
+  for (LightChoice& c : out) c.light = 12345;  // stays on inactive entries
+  LightSet::flush_thread_counters();
+  const int64_t samples0 = counter("lights.samples").value();
+  const int64_t rejected0 = counter("lights.samples_rejected").value();
+  const int64_t nans0 = counter("lights.nans_caught").value();
+  lights.choose_and_sample(n, ctx.data(), u_light.data(), ux.data(), uy.data(), active.data(),
+                           out.data());
+  for (const LightChoice& c : out)
+    if (c.light != 12345) LightSet::count_choice(c);
+  LightSet::flush_thread_counters();
+  const int64_t samples1 = counter("lights.samples").value();
+  const int64_t rejected1 = counter("lights.samples_rejected").value();
+  const int64_t nans1 = counter("lights.nans_caught").value();
+
+  int sampled = 0;
+  for (size_t i = 0; i < n; ++i) {
+    SCOPED_TRACE(format("entry {}: p {}, u {} ({}, {})", i, ctx[i].p, u_light[i], ux[i], uy[i]));
+    const LightChoice& c = out[i];
+    if (!active[i]) {
+      EXPECT_EQ(c.light, 12345);
+      continue;
+    }
+    const auto chosen = lights.choose(u_light[i]);
+    ASSERT_EQ(c.light >= 0, chosen.has_value());
+    if (!chosen) continue;
+    EXPECT_EQ(static_cast<size_t>(c.light), chosen->first);
+    EXPECT_EQ(bits(c.pmf), bits(chosen->second));
+    const auto s = lights.sample_li(chosen->first, ctx[i], {ux[i], uy[i]});
+    ASSERT_EQ(c.sample.has_value(), s.has_value());
+    if (!s) continue;
+    ++sampled;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(bits(c.sample->L[k]), bits(s->L[k])) << "L " << k;
+      EXPECT_EQ(bits(c.sample->wi[k]), bits(s->wi[k])) << "wi " << k;
+      EXPECT_EQ(bits(c.sample->p_light[k]), bits(s->p_light[k])) << "p_light " << k;
+      EXPECT_EQ(bits(c.sample->n_light[k]), bits(s->n_light[k])) << "n_light " << k;
+    }
+    EXPECT_EQ(bits(c.sample->pdf), bits(s->pdf));
+    EXPECT_EQ(bits(c.sample->distance), bits(s->distance));
+    EXPECT_EQ(c.sample->delta, s->delta);
+  }
+  if (!lights.empty()) EXPECT_GT(sampled, static_cast<int>(n) / 4);
+  // The scalar calls above counted what count_choice() counted.
+  LightSet::flush_thread_counters();
+  EXPECT_EQ(counter("lights.samples").value() - samples1, samples1 - samples0);
+  EXPECT_EQ(counter("lights.samples_rejected").value() - rejected1, rejected1 - rejected0);
+  EXPECT_EQ(counter("lights.nans_caught").value() - nans1, nans1 - nans0);
+}
+
+TEST(LightSet, ChooseAndSampleIsChooseThenSampleLiBitForBit) {
+  // Every kind of light (textured and punctual ones go to the scalar code, mixed with the
+  // vector lanes), and many small triangles of an emissive sphere, seen from random points,
+  // from points on the lights' planes and corners, at distances that take the double-precision
+  // path (tiny and huge), and from a NaN point; entry counts that are no multiple of 8.
+  Scene kinds = all_kinds_scene();
+  Scene sphere;
+  add_emitter(sphere, make_icosphere({0.5f, -0.25f, 1}, 0.75f, 2), Rgb(0.5f, 1, 2), false);
+  add_emitter(sphere, make_quad({0, 0, -3}, {0, 0, 1}, {2, 2}), Rgb(3.f), true);
+  Pcg32 rng(7, 1);
+  auto random_points = [&](size_t n, float extent) {
+    std::vector<LightSampleContext> ctx(n);
+    for (auto& c : ctx)
+      c.p = Vec3f(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f) *
+            (2 * extent);
+    return ctx;
+  };
+  for (const Scene* scene : {&kinds, &sphere}) {
+    std::vector<LightSampleContext> ctx = random_points(203, 5.f);
+    ctx[8].p = {0.25f, 0.2f, 2};          // on the one-sided quad's plane
+    ctx[9].p = {0.f, 0.f, 2};             // its centre
+    ctx[10].p = {3, 0, 0};                // a corner of the two-sided triangle
+    ctx[11].p = {3.5f, 0.5f, 1e-17f};     // just above that triangle: a tiny distance
+    ctx[12].p = {1e18f, -2e18f, 3e17f};   // a huge distance
+    ctx[13].p = Vec3f(std::nanf(""));
+    ctx[14].p = {0.5f, -0.25f, 1.75f};    // on the sphere's top
+    expect_choose_and_sample_is_scalar(*scene, ctx, 11);
+    expect_choose_and_sample_is_scalar(*scene, random_points(5, 1.f), 12);
+  }
+  // No light at all: nothing is chosen.
+  expect_choose_and_sample_is_scalar(Scene{}, random_points(9, 1.f), 13);
 }
 
 TEST(LightSet, OutlivesItsSceneAndMoves) {

@@ -469,29 +469,34 @@ void LightSet::Impl::choose_and_sample8(const LightSampleContext* ctx, const flo
   static_assert(sizeof(AliasTable::Bin) == 12 && offsetof(AliasTable::Bin, keep) == 0 &&
                 offsetof(AliasTable::Bin, pmf) == 4 && offsetof(AliasTable::Bin, alias) == 8);
   static_assert(sizeof(PackedArea) == 18 * sizeof(float));
-  // The lanes' inputs side by side; lanes past `lanes` or inactive are off (zeros).
-  alignas(32) float a_u[8], a_x[8], a_y[8], a_px[8], a_py[8], a_pz[8];
+  static_assert(sizeof(LightSampleContext) == 9 * sizeof(float));
+  // The lanes that are on: active and below `lanes`; the others read nothing and give zeros.
   int on = 0;
-  for (size_t k = 0; k < 8; ++k) {
-    const bool lane_on = k < lanes && active[k];
-    on |= static_cast<int>(lane_on) << k;
-    a_u[k] = lane_on ? u_light[k] : 0.f;
-    a_x[k] = lane_on ? u_point_x[k] : 0.f;
-    a_y[k] = lane_on ? u_point_y[k] : 0.f;
-    a_px[k] = lane_on ? ctx[k].p.x : 0.f;
-    a_py[k] = lane_on ? ctx[k].p.y : 0.f;
-    a_pz[k] = lane_on ? ctx[k].p.z : 0.f;
+  if (lanes == 8) {
+    on = ~_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(active)),
+                                           _mm_setzero_si128())) & 0xff;
+  } else {
+    for (size_t k = 0; k < lanes; ++k) on |= static_cast<int>(active[k] != 0) << k;
   }
   if (!on) return;
   const __m256 zero = _mm256_setzero_ps();
   const __m256i izero = _mm256_setzero_si256();
+  const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  const __m256i on_mask =
+      _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(on), lane_bit), lane_bit);
+  const __m256i ctx_row = _mm256_mullo_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+                                             _mm256_set1_epi32(9));
+  auto ctx_p = [&](int c) {
+    return _mm256_mask_i32gather_ps(zero, &ctx->p.x + c, ctx_row, _mm256_castsi256_ps(on_mask), 4);
+  };
 
   // AliasTable::sample(): bin, keep or alias, probability; chosen when pmf > 0.
   const std::span<const AliasTable::Bin> bins = choice.bins();
   const float* bin_f = reinterpret_cast<const float*>(bins.data());
   const int* bin_i = reinterpret_cast<const int*>(bins.data());
   const int n_bins = static_cast<int>(bins.size());
-  const __m256 scaled = _mm256_mul_ps(_mm256_load_ps(a_u), _mm256_set1_ps(static_cast<float>(n_bins)));
+  const __m256 scaled =
+      _mm256_mul_ps(_mm256_maskload_ps(u_light, on_mask), _mm256_set1_ps(static_cast<float>(n_bins)));
   // Clamped to [0, n - 1] (u in [0, 1) only needs the upper clamp, as sample() has).
   const __m256i bin = _mm256_max_epi32(
       izero, _mm256_min_epi32(_mm256_cvttps_epi32(scaled), _mm256_set1_epi32(n_bins - 1)));
@@ -514,7 +519,7 @@ void LightSet::Impl::choose_and_sample8(const LightSampleContext* ctx, const flo
   int vector = chosen & _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(lanes_ok, izero)));
 
   // AreaLight::sample_li(): a uniform point of the triangle (square_to_uniform_triangle()).
-  const __m256 ux = _mm256_load_ps(a_x), uy = _mm256_load_ps(a_y);
+  const __m256 ux = _mm256_maskload_ps(u_point_x, on_mask), uy = _mm256_maskload_ps(u_point_y, on_mask);
   const __m256 half = _mm256_set1_ps(0.5f);
   const __m256 h0 = _mm256_mul_ps(half, ux), h1 = _mm256_mul_ps(half, uy);
   const __m256 above = _mm256_cmp_ps(uy, ux, _CMP_GT_OQ);
@@ -527,9 +532,9 @@ void LightSet::Impl::choose_and_sample8(const LightSampleContext* ctx, const flo
   };
   const __m256 px = corner_mix(0), py = corner_mix(1), pz = corner_mix(2);
   // direction_to(): the float path where the squared distance is well inside float's range.
-  const __m256 dx = _mm256_sub_ps(px, _mm256_load_ps(a_px));
-  const __m256 dy = _mm256_sub_ps(py, _mm256_load_ps(a_py));
-  const __m256 dz = _mm256_sub_ps(pz, _mm256_load_ps(a_pz));
+  const __m256 dx = _mm256_sub_ps(px, ctx_p(0));
+  const __m256 dy = _mm256_sub_ps(py, ctx_p(1));
+  const __m256 dz = _mm256_sub_ps(pz, ctx_p(2));
   const __m256 len2 =
       _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
   vector &= _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(len2, _mm256_set1_ps(1e-30f), _CMP_GT_OQ),
@@ -567,11 +572,18 @@ void LightSet::Impl::choose_and_sample8(const LightSampleContext* ctx, const flo
   _mm256_store_ps(o_pz, pz);
   _mm256_store_ps(o_pdf, pdf);
   _mm256_store_ps(o_len, len);
+  // Each field written once (a default-built record copied over them made the CPU reload
+  // the fresh stores in other widths: a store-forwarding stall per lane).
   for (size_t k = 0; k < 8; ++k) {
     if (!(on >> k & 1)) continue;
     LightChoice& c = out[k];
-    c = LightChoice{};
-    if (!(chosen >> k & 1)) continue;
+    c.nan = false;
+    if (!(chosen >> k & 1)) {
+      c.light = -1;
+      c.pmf = 0.f;
+      c.sample.reset();
+      continue;
+    }
     c.light = o_light[k];
     c.pmf = o_pmf[k];
     if (!(vector >> k & 1)) {
@@ -580,19 +592,19 @@ void LightSet::Impl::choose_and_sample8(const LightSampleContext* ctx, const flo
                            c.nan);
       continue;
     }
-    if (!(valid >> k & 1)) continue;
-    if (!(all_finite >> k & 1)) {
-      c.nan = true;
+    if (!(valid >> k & all_finite >> k & 1)) {
+      c.nan = valid >> k & 1;  // a sample with a non-finite direction or point is dropped
+      c.sample.reset();
       continue;
     }
     const PackedArea& a = packed[static_cast<size_t>(o_light[k])];
-    LightLiSample& s = c.sample.emplace();
-    s.L = Rgb(a.L[0], a.L[1], a.L[2]);
-    s.wi = Vec3f(o_wx[k], o_wy[k], o_wz[k]);
-    s.pdf = o_pdf[k];
-    s.p_light = Vec3f(o_px[k], o_py[k], o_pz[k]);
-    s.distance = o_len[k];
-    s.n_light = Vec3f(a.n[0], a.n[1], a.n[2]);
+    LightLiSample& ls = c.sample.emplace();
+    ls.L = Rgb(a.L[0], a.L[1], a.L[2]);
+    ls.wi = Vec3f(o_wx[k], o_wy[k], o_wz[k]);
+    ls.pdf = o_pdf[k];
+    ls.p_light = Vec3f(o_px[k], o_py[k], o_pz[k]);
+    ls.distance = o_len[k];
+    ls.n_light = Vec3f(a.n[0], a.n[1], a.n[2]);
   }
 }
 #endif

@@ -27,10 +27,14 @@ target_sources(nrlab_core PRIVATE ${NRLAB_GENERATED_DIR}/git_revision.cpp
 add_dependencies(nrlab_core nrlab_git_revision)
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/base/version.cpp PROPERTIES
   COMPILE_DEFINITIONS "NRLAB_VERSION=\"${PROJECT_VERSION}\";NRLAB_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\"")
-# LightSet::choose_and_sample() repeats the scalar light sampling in vector lanes, bit for bit:
-# neither side may fuse a multiply and an add that the other does not.
+# LightSet::choose_and_sample() and MaterialBxdfs::diffuse_ahead() repeat the scalar light
+# sampling and Lambertian BSDF in vector lanes, bit for bit: neither side may fuse a multiply
+# and an add that the other does not (the path tracer builds its BSDFs inline).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/lights/area_light.cpp
-                            ${CMAKE_CURRENT_SOURCE_DIR}/lights/light_set.cpp PROPERTIES
+                            ${CMAKE_CURRENT_SOURCE_DIR}/lights/light_set.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/bsdf/bsdf.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/bsdf/material_bxdfs.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/render/integrators/path.cpp PROPERTIES
   COMPILE_OPTIONS -ffp-contract=off)
 # The report finds scripts/report/figures.py in the source tree it was built from.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/experiment/report.cpp PROPERTIES

@@ -11,6 +11,16 @@
 
 namespace nrlab {
 
+/// The parts of bsdf(si) that path tracing reads at one shading point, made ahead for many
+/// points at once (MaterialBxdfs::diffuse_ahead()).
+struct BsdfAhead {
+  bool made = false;          ///< the fields below are set; false: build bsdf(si) instead
+  bool non_specular = false;  ///< Bsdf::has_non_specular()
+  Vec3f ns;                   ///< Bsdf::shading_frame().n
+  Bsdf::Eval eval;            ///< Bsdf::eval(si.wo, wi), where a wi was given
+  std::optional<BsdfSample> sample;  ///< Bsdf::sample(si.wo, any u_lobe, u_dir)
+};
+
 class MaterialBxdfs {
  public:
   MaterialBxdfs() = default;
@@ -29,6 +39,16 @@ class MaterialBxdfs {
     return textured_bsdf(si);
   }
 
+  /// For every i < n with active[i]: what bsdf(si[i]) gives when its material is an
+  /// untextured Lambertian without a normal texture (the most common case) and si[i]'s normals
+  /// are unit (as interactions make them): has_non_specular(), the shading normal,
+  /// eval(si[i].wo, wi[i]) where has_wi[i], and sample(si[i].wo, any u_lobe, (u_dir_x[i],
+  /// u_dir_y[i])), bit for bit, eight points per AVX2 instruction; made = false for any other
+  /// point (and everywhere without AVX2). Entries that are not active are left as they are.
+  void diffuse_ahead(size_t n, const SurfaceInteraction* si, const uint8_t* active,
+                     const Vec3f* wi, const uint8_t* has_wi, const float* u_dir_x,
+                     const float* u_dir_y, BsdfAhead* out) const;
+
   /// The scene the cache was made for (nullptr when default-constructed).
   const Scene* scene() const { return m_scene; }
   /// Materials whose BxDF is cached.
@@ -44,6 +64,14 @@ class MaterialBxdfs {
   };
   const Scene* m_scene = nullptr;
   std::vector<Entry> m_constant;  ///< per material index
+  /// Per material index, what diffuse_ahead()'s lanes read: the reflectance of a cached
+  /// DiffuseBxdf without a normal texture (lanes_ok), and whether it is not black.
+  struct PackedDiffuse {
+    float r[3];
+    int32_t lanes_ok;
+    int32_t non_black;
+  };
+  std::vector<PackedDiffuse> m_diffuse;
 };
 
 }  // namespace nrlab

@@ -14,9 +14,11 @@
 // bounce's rays and then its shadow rays to Embree as one batch, which keeps Embree's code and
 // data hot and lets it trace 16-wide packets (bench pathtracer: about 25% more rays/s on the
 // Cornell box). With the sobol sampler it also makes each chunk of paths' surface
-// interactions and light samples ahead of their bounces, the light samples eight per AVX2
-// instruction (LightSet::choose_and_sample(), bit for bit the scalar calls; about 11% less
-// render time on the Cornell box). Both drivers give the same bits.
+// interactions, light samples and (for untextured Lambertian materials) BSDF frames,
+// evaluations and samples ahead of their bounces, eight points per AVX2 instruction
+// (LightSet::choose_and_sample(), MaterialBxdfs::diffuse_ahead(): bit for bit the scalar
+// calls, this file being compiled without FMA contraction like theirs; together about 1.28x
+// the Cornell box's render speed). Both drivers give the same bits.
 #include <array>
 #include <cmath>
 #include <optional>
@@ -98,6 +100,7 @@ struct ShadowTest {
 struct BounceAhead {
   const SurfaceInteraction* si;
   const LightChoice* light;  ///< null: path_bounce chooses and samples itself
+  const BsdfAhead* bsdf;     ///< null: path_bounce builds the BSDF itself
 };
 
 /// One bounce of one path, given what its ray found (`hit`, or nothing): adds the emission
@@ -187,16 +190,19 @@ bool path_bounce(const PathOptions& o, const MaterialBxdfs& bxdfs, PathState& s,
   if (depth >= o.max_depth) return false;
 
   // --- Scatter -------------------------------------------------------------------------------
-  Bsdf bsdf = bxdfs.bsdf(si);
+  const BsdfAhead* made_bsdf = ahead ? ahead->bsdf : nullptr;
+  std::optional<Bsdf> own_bsdf;
+  if (!made_bsdf) own_bsdf.emplace(bxdfs.bsdf(si));
   const Vec3f wo = si.wo;
-  const Vec3f ns = bsdf.shading_frame().n;
+  const Vec3f ns = made_bsdf ? made_bsdf->ns : own_bsdf->shading_frame().n;
   ++counters.bounces;
 
   // Next-event estimation: one light chosen by power, MIS-weighted against BSDF sampling.
   if constexpr (kHasLights) {
     const float u_light = sampler.get_1d();
     const Vec2f u_point = sampler.get_2d();
-    if (bsdf.has_non_specular() && o.strategy != Strategy::Bsdf) {
+    if ((made_bsdf ? made_bsdf->non_specular : own_bsdf->has_non_specular()) &&
+        o.strategy != Strategy::Bsdf) {
       const LightChoice* made = ahead ? ahead->light : nullptr;
       std::optional<std::pair<size_t, float>> chosen;
       if (!made)
@@ -213,7 +219,7 @@ bool path_bounce(const PathOptions& o, const MaterialBxdfs& bxdfs, PathState& s,
           own_ls = lights.sample_li(light, {si.p, si.n, si.p_error}, u_point);
         if (const std::optional<LightLiSample>& ls = made ? made->sample : own_ls;
             ls && ls->pdf > 0 && max_component(ls->L) > 0) {
-          const Bsdf::Eval e = bsdf.eval(wo, ls->wi);
+          const Bsdf::Eval e = made_bsdf ? made_bsdf->eval : own_bsdf->eval(wo, ls->wi);
           Rgb f = e.f * std::fabs(dot(ls->wi, ns));
           if (max_component(f) > 0) {
             Ray shadow_ray =
@@ -234,7 +240,9 @@ bool path_bounce(const PathOptions& o, const MaterialBxdfs& bxdfs, PathState& s,
   // BSDF sampling: the next direction.
   const float u_lobe = sampler.get_1d();
   const Vec2f u_dir = sampler.get_2d();
-  std::optional<BsdfSample> bs = bsdf.sample(wo, u_lobe, u_dir);
+  std::optional<BsdfSample> own_bs;
+  if (!made_bsdf) own_bs = own_bsdf->sample(wo, u_lobe, u_dir);
+  const std::optional<BsdfSample>& bs = made_bsdf ? made_bsdf->sample : own_bs;
   if (!bs || !(bs->pdf > 0) || max_component(bs->f) <= 0) {
     ++counters.bsdf_failures;
     return false;
@@ -331,6 +339,9 @@ struct WavefrontScratch {
   std::vector<LightSampleContext> light_ctx;
   std::vector<LightChoice> light;
   std::vector<uint8_t> wants_light;
+  std::vector<BsdfAhead> bsdf;
+  std::vector<uint8_t> wants_bsdf, has_light_wi;
+  std::vector<Vec3f> light_wi;
 };
 
 /// Paths per chunk whose interactions and light samples are made ahead of their bounces: the
@@ -403,15 +414,22 @@ void path_li_batch(const PathOptions& o, const MaterialBxdfs& bxdfs, std::span<c
       w.light_ctx.resize(kAheadChunk);
       w.light.resize(kAheadChunk);
       w.wants_light.resize(kAheadChunk);
+      w.bsdf.resize(kAheadChunk);
+      w.wants_bsdf.resize(kAheadChunk);
+      w.has_light_wi.resize(kAheadChunk);
+      w.light_wi.resize(kAheadChunk);
+      // The BSDF direction's draws: coordinates 4, 5 of the bounce with lights, else 1, 2.
+      constexpr size_t kDirDraw = kBounceDimensions<F> == 7 ? 4 : 1;
       constexpr bool kHasLights = (F & (kArea | kDelta | kEnv)) != 0;
       for (size_t k0 = 0; k0 < m; k0 += kAheadChunk) {
         const size_t kn = std::min(kAheadChunk, m - k0);
         for (size_t j = 0; j < kn; ++j) {
           const std::optional<Hit>& hit = w.hits[k0 + j];
           const PathState& p = w.paths[w.active[k0 + j]];
-          w.wants_light[j] = 0;
+          w.wants_light[j] = w.wants_bsdf[j] = w.has_light_wi[j] = 0;
           if (!hit) continue;
           const SurfaceInteraction& si = w.si[j] = ctx.accel.interaction(p.ray, *hit);
+          w.wants_bsdf[j] = p.depth < o.max_depth;
           if (kHasLights && p.depth < o.max_depth && o.strategy != Strategy::Bsdf) {
             w.light_ctx[j] = {si.p, si.n, si.p_error};
             w.wants_light[j] = 1;
@@ -421,11 +439,21 @@ void path_li_batch(const PathOptions& o, const MaterialBxdfs& bxdfs, std::span<c
           ctx.lights->choose_and_sample(kn, w.light_ctx.data(), w.draws.data() + k0,
                                         w.draws.data() + m + k0, w.draws.data() + 2 * m + k0,
                                         w.wants_light.data(), w.light.data());
+        if constexpr (kHasLights)
+          for (size_t j = 0; j < kn; ++j)
+            if (w.wants_light[j] && w.light[j].sample) {
+              w.has_light_wi[j] = 1;
+              w.light_wi[j] = w.light[j].sample->wi;
+            }
+        bxdfs.diffuse_ahead(kn, w.si.data(), w.wants_bsdf.data(), w.light_wi.data(),
+                            w.has_light_wi.data(), w.draws.data() + kDirDraw * m + k0,
+                            w.draws.data() + (kDirDraw + 1) * m + k0, w.bsdf.data());
         for (size_t j = 0; j < kn; ++j) {
           const size_t k = k0 + j;
           const uint32_t i = w.active[k];
           std::optional<ShadowTest> shadow;
-          const BounceAhead ahead{&w.si[j], w.wants_light[j] ? &w.light[j] : nullptr};
+          const BounceAhead ahead{&w.si[j], w.wants_light[j] ? &w.light[j] : nullptr,
+                                  w.wants_bsdf[j] && w.bsdf[j].made ? &w.bsdf[j] : nullptr};
           // A path that goes on has used exactly this bounce's dimensions; one that ended
           // draws no more.
           PredrawnSampler pre{w.draws.data() + k, m};

@@ -95,8 +95,8 @@ struct ShadowTest {
 };
 
 /// What the wavefront made ahead for one path's bounce (path_li_batch): the surface
-/// interaction of its hit and, when the bounce may sample a light, the light's choice and
-/// sample, the same bits path_bounce's own calls would give.
+/// interaction of its hit, the light's choice and sample when the bounce may sample a light,
+/// and the BSDF's parts for the common materials: the same bits path_bounce's own calls give.
 struct BounceAhead {
   const SurfaceInteraction* si;
   const LightChoice* light;  ///< null: path_bounce chooses and samples itself
@@ -112,7 +112,8 @@ struct BounceAhead {
 /// give the same image.
 ///
 /// Compiled once per combination of the feature bits F (see the file comment) and sampler
-/// type: SamplerT = SobolSampler (final, inline draws) or the Sampler interface.
+/// type: SamplerT = SobolSampler (final, inline draws) or the Sampler interface. `ahead`: what
+/// the wavefront made for this bounce, or null (the one-path loop) to compute it all here.
 template <uint32_t F, class SamplerT>
 bool path_bounce(const PathOptions& o, const MaterialBxdfs& bxdfs, PathState& s,
                  const std::optional<Hit>& hit, SamplerT& sampler, const RenderContext& ctx,
@@ -334,7 +335,8 @@ struct WavefrontScratch {
   std::vector<Rgb> shadow_contribution;
   std::vector<uint8_t> occluded;
   std::vector<float> draws;  ///< kBounceDimensions values per live path (sobol), by coordinate
-  // One chunk of a bounce's paths made ahead (path_li_batch): interactions, light samples.
+  // One chunk of a bounce's paths made ahead (path_li_batch): interactions, light samples,
+  // BSDF parts.
   std::vector<SurfaceInteraction> si;
   std::vector<LightSampleContext> light_ctx;
   std::vector<LightChoice> light;
@@ -344,8 +346,8 @@ struct WavefrontScratch {
   std::vector<Vec3f> light_wi;
 };
 
-/// Paths per chunk whose interactions and light samples are made ahead of their bounces: the
-/// records stay in the L1 cache until the bounces read them.
+/// Paths per chunk whose interactions, light samples and BSDF parts are made ahead of their
+/// bounces: the records stay in the L1 cache until the bounces read them.
 constexpr size_t kAheadChunk = 64;
 thread_local WavefrontScratch t_wavefront;
 
@@ -407,9 +409,11 @@ void path_li_batch(const PathOptions& o, const MaterialBxdfs& bxdfs, std::span<c
     };
     if constexpr (kPredraw) {
       predraw_bounce<F>(w.active, samplers, w.draws);
-      // In chunks: the interactions of the chunk's hits, then (with lights) their light
+      // In chunks: the interactions of the chunk's hits; then (with lights) their light
       // choices and samples in one call that samples area lights eight at a time, from the
-      // draws path_bounce would make (coordinates 0, 1, 2 of the bounce), then the bounces.
+      // draws path_bounce would make (coordinates 0, 1, 2 of the bounce); then the BSDF parts
+      // of the Lambertian ones, eight at a time, evaluated towards those light samples and
+      // sampled with the bounce's direction draws; then the bounces.
       w.si.resize(kAheadChunk);
       w.light_ctx.resize(kAheadChunk);
       w.light.resize(kAheadChunk);
@@ -435,16 +439,16 @@ void path_li_batch(const PathOptions& o, const MaterialBxdfs& bxdfs, std::span<c
             w.wants_light[j] = 1;
           }
         }
-        if constexpr (kHasLights)
+        if constexpr (kHasLights) {
           ctx.lights->choose_and_sample(kn, w.light_ctx.data(), w.draws.data() + k0,
                                         w.draws.data() + m + k0, w.draws.data() + 2 * m + k0,
                                         w.wants_light.data(), w.light.data());
-        if constexpr (kHasLights)
           for (size_t j = 0; j < kn; ++j)
             if (w.wants_light[j] && w.light[j].sample) {
               w.has_light_wi[j] = 1;
               w.light_wi[j] = w.light[j].sample->wi;
             }
+        }
         bxdfs.diffuse_ahead(kn, w.si.data(), w.wants_bsdf.data(), w.light_wi.data(),
                             w.has_light_wi.data(), w.draws.data() + kDirDraw * m + k0,
                             w.draws.data() + (kDirDraw + 1) * m + k0, w.bsdf.data());

@@ -148,9 +148,13 @@ TEST(MaterialBxdfs, DiffuseAheadIsTheBsdfBitForBit) {
     EXPECT_EQ(o.sample->flags, s->flags);
     EXPECT_EQ(bits(o.sample->eta), bits(s->eta));
   }
+#ifdef __AVX2__
   // Most diffuse points are made by the lanes (the others: non-unit or NaN normals).
   EXPECT_GT(made, 200);
   EXPECT_GT(sampled, 100);
+#else
+  EXPECT_EQ(made, 0);  // no lanes: the path tracer builds every BSDF itself
+#endif
 }
 
 }  // namespace

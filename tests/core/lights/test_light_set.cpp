@@ -402,7 +402,9 @@ void expect_choose_and_sample_is_scalar(const Scene& scene, std::vector<LightSam
     EXPECT_EQ(bits(c.sample->distance), bits(s->distance));
     EXPECT_EQ(c.sample->delta, s->delta);
   }
-  if (!lights.empty()) EXPECT_GT(sampled, static_cast<int>(n) / 4);
+  if (!lights.empty()) {
+    EXPECT_GT(sampled, static_cast<int>(n) / 4);
+  }
   // The scalar calls above counted what count_choice() counted.
   LightSet::flush_thread_counters();
   EXPECT_EQ(counter("lights.samples").value() - samples1, samples1 - samples0);

@@ -13,9 +13,9 @@ target_compile_definitions(nrlab_testing PUBLIC
   NRLAB_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
 file(GLOB_RECURSE NRLAB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-# These compare BSDF values computed here (frames and BxDFs inline) with bsdf.cpp's, to the bit
-# or within a few ulps of sharp lobes: compiled like bsdf.cpp and the path tracer, without FMA
-# contraction (see core/CMakeLists.txt).
+# These compare BSDF values computed here (frames and BxDFs inline) with bsdf.cpp's and the
+# vector lanes', to the bit or within 1e-6: compiled like bsdf.cpp and the path tracer, without
+# FMA contraction (see core/CMakeLists.txt).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/bsdf/test_bsdf_ahead.cpp
                             ${CMAKE_CURRENT_SOURCE_DIR}/core/bsdf/test_bsdf_wrapper.cpp PROPERTIES
   COMPILE_OPTIONS -ffp-contract=off)

@@ -4,11 +4,8 @@
 #include <cstddef>
 #include <type_traits>
 
-#ifdef __AVX2__
-#include <immintrin.h>
-#endif
-
 #include "core/accel/hit.h"
+#include "core/math/lanes8.h"
 #include "core/scene/scene.h"
 
 namespace nrlab {
@@ -66,25 +63,17 @@ void diffuse_ahead8(const float* table, int rows, const SurfaceInteraction* si,
                     const float* u_dir_x, const float* u_dir_y, size_t lanes, BsdfAhead* out) {
   static_assert(std::is_standard_layout_v<SurfaceInteraction> &&
                 sizeof(SurfaceInteraction) % sizeof(float) == 0);
-  int on = 0, with_wi = 0;
-  for (size_t k = 0; k < lanes; ++k) {
-    on |= static_cast<int>(active[k] != 0) << k;
-    with_wi |= static_cast<int>(active[k] != 0 && has_wi[k] != 0) << k;
-  }
+  const int on = lanes8::active_bits(active, lanes);
+  const int with_wi = on & lanes8::active_bits(has_wi, lanes);
   if (!on) return;
   const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.f);
   const __m256 sign_bit = _mm256_set1_ps(-0.f);
   const __m256i izero = _mm256_setzero_si256();
-  const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-  auto mask_of = [&](int bits) {
-    return _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(bits), lane_bit), lane_bit);
-  };
-  const __m256i on_mask = mask_of(on), wi_mask = mask_of(with_wi);
+  const __m256i on_mask = lanes8::mask(on), wi_mask = lanes8::mask(with_wi);
 
   // The points' fields, gathered by lane; lanes that are off read nothing.
   constexpr int kSiStride = static_cast<int>(sizeof(SurfaceInteraction) / sizeof(float));
-  const __m256i si_row = _mm256_mullo_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-                                            _mm256_set1_epi32(kSiStride));
+  const __m256i si_row = lanes8::strided(kSiStride);
   const float* si_f = reinterpret_cast<const float*>(si);
   auto si_v3 = [&](size_t offset) {
     const float* f = si_f + offset / sizeof(float);
@@ -149,8 +138,7 @@ void diffuse_ahead8(const float* table, int rows, const SurfaceInteraction* si,
   // eval(wo, wi).
   const V3 wo_l = to_local(wo);
   const __m256 go = dot(wo, n);
-  const __m256i wi_row = _mm256_mullo_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-                                            _mm256_set1_epi32(3));
+  const __m256i wi_row = lanes8::strided(3);
   const float* wi_f = reinterpret_cast<const float*>(wi);
   const __m256 wm = _mm256_castsi256_ps(wi_mask);
   const V3 wiv{_mm256_mask_i32gather_ps(zero, wi_f, wi_row, wm, 4),

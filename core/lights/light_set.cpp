@@ -4,10 +4,6 @@
 #include <cmath>
 #include <cstddef>
 
-#ifdef __AVX2__
-#include <immintrin.h>
-#endif
-
 #include "core/base/check.h"
 #include "core/base/error.h"
 #include "core/base/format.h"
@@ -16,6 +12,7 @@
 #include "core/lights/environment_lights.h"
 #include "core/lights/light.h"
 #include "core/lights/punctual_lights.h"
+#include "core/math/lanes8.h"
 #include "core/sampling/distribution.h"
 #include "core/scene/scene.h"
 
@@ -471,21 +468,12 @@ void LightSet::Impl::choose_and_sample8(const LightSampleContext* ctx, const flo
   static_assert(sizeof(PackedArea) == 18 * sizeof(float));
   static_assert(sizeof(LightSampleContext) == 9 * sizeof(float));
   // The lanes that are on: active and below `lanes`; the others read nothing and give zeros.
-  int on = 0;
-  if (lanes == 8) {
-    on = ~_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(active)),
-                                           _mm_setzero_si128())) & 0xff;
-  } else {
-    for (size_t k = 0; k < lanes; ++k) on |= static_cast<int>(active[k] != 0) << k;
-  }
+  const int on = lanes8::active_bits(active, lanes);
   if (!on) return;
   const __m256 zero = _mm256_setzero_ps();
   const __m256i izero = _mm256_setzero_si256();
-  const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-  const __m256i on_mask =
-      _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(on), lane_bit), lane_bit);
-  const __m256i ctx_row = _mm256_mullo_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-                                             _mm256_set1_epi32(9));
+  const __m256i on_mask = lanes8::mask(on);
+  const __m256i ctx_row = lanes8::strided(9);
   auto ctx_p = [&](int c) {
     return _mm256_mask_i32gather_ps(zero, &ctx->p.x + c, ctx_row, _mm256_castsi256_ps(on_mask), 4);
   };

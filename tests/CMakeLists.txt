@@ -5,12 +5,34 @@
 include(GoogleTest)
 
 file(GLOB_RECURSE NRLAB_TEST_HARNESS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/testing/*.cpp)
+list(REMOVE_ITEM NRLAB_TEST_HARNESS ${CMAKE_CURRENT_SOURCE_DIR}/testing/main.cpp)
 add_library(nrlab_testing STATIC ${NRLAB_TEST_HARNESS})
 target_include_directories(nrlab_testing PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(nrlab_testing PUBLIC nrlab_core GTest::gtest GTest::gmock PRIVATE nrlab_warnings)
 target_compile_definitions(nrlab_testing PUBLIC
   NRLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   NRLAB_BINARY_DIR="${CMAKE_BINARY_DIR}")
+
+# One main() per library level (tests/testing/main.cpp): it calls the register function of the
+# libraries the tests of that folder link, then runs GoogleTest.
+set(NRLAB_TEST_LEVELS
+  "core|nrlab_core|core/register.h|nrlab::register_core"
+  "datasets|nrlab_datasets|datasets/register.h|nrlab::datasets::register_datasets"
+  "classical|nrlab_classical|classical/register.h|nrlab::classical::register_classical"
+  "neural|nrlab_neural|neural/register.h|nrlab::neural::register_neural"
+  "scripts|nrlab_cli|scripts/cli/register_all.h|nrlab::register_all")
+foreach(level IN LISTS NRLAB_TEST_LEVELS)
+  string(REPLACE "|" ";" parts "${level}")
+  list(GET parts 0 name)
+  list(GET parts 1 lib)
+  list(GET parts 2 header)
+  list(GET parts 3 fn)
+  add_library(nrlab_test_main_${name} STATIC ${CMAKE_CURRENT_SOURCE_DIR}/testing/main.cpp)
+  target_link_libraries(nrlab_test_main_${name} PUBLIC ${lib} GTest::gtest PRIVATE nrlab_warnings)
+  target_include_directories(nrlab_test_main_${name} PRIVATE ${CMAKE_SOURCE_DIR})
+  target_compile_definitions(nrlab_test_main_${name} PRIVATE
+    "NRLAB_TEST_REGISTER_HEADER=\"${header}\"" NRLAB_TEST_REGISTER=${fn})
+endforeach()
 
 file(GLOB_RECURSE NRLAB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 # These compare BSDF values computed here (frames and BxDFs inline) with bsdf.cpp's and the
@@ -31,16 +53,7 @@ foreach(src IN LISTS NRLAB_TEST_SOURCES)
   endif()
   # Which library the test needs follows from its folder (neural tests link LibTorch).
   string(REGEX MATCH "^[a-z]+" top "${rel_dir}")
-  set(libs nrlab_testing)
-  if(top STREQUAL "neural")
-    list(APPEND libs nrlab_neural)
-  elseif(top STREQUAL "datasets")
-    list(APPEND libs nrlab_datasets)
-  elseif(top STREQUAL "classical")
-    list(APPEND libs nrlab_classical)
-  elseif(top STREQUAL "scripts")
-    list(APPEND libs nrlab_cli)
-  endif()
+  set(libs nrlab_testing nrlab_test_main_${top})
   file(STRINGS ${src} label_line REGEX "^// nrlab-test-labels:" LIMIT_COUNT 1)
   set(labels unit)
   if(label_line)
@@ -49,7 +62,7 @@ foreach(src IN LISTS NRLAB_TEST_SOURCES)
   endif()
   add_executable(${target} ${src})
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  target_link_libraries(${target} PRIVATE ${libs} GTest::gtest_main nrlab_warnings)
+  target_link_libraries(${target} PRIVATE ${libs} nrlab_warnings)
   if(top STREQUAL "neural")
     # LibTorch's headers cost ~20 s per translation unit: reuse the library's precompiled one.
     # The header was compiled with the library's -fPIC; GCC rejects it under -fPIE.

@@ -13,10 +13,8 @@ class Config;
 enum class BuildQuality { Low, Medium, High };
 
 /// Which Embree entry point the batched intersect()/occluded() calls use. All give identical
-/// hits. Measured with `nrlab bench embree` (per CPU-second; a 1M-triangle scene and a Cornell
-/// box; default and robust mode; 1 and 2 threads): for coherent camera rays the stream API is
-/// 0-10% faster, for incoherent closest-hit rays packets are 2-10% faster, and for incoherent
-/// occlusion rays the stream API is 19-24% faster. Auto takes the faster of each.
+/// hits. Auto takes the one `nrlab bench embree` measured faster for each kind of query
+/// (docs/measurements.md).
 enum class BatchApi {
   Auto,    ///< packets for incoherent intersect(), the stream API otherwise (the default)
   Stream,  ///< rtcIntersect1M / rtcOccluded1M over chunks of rays
@@ -36,10 +34,10 @@ std::string to_string(InstancingMode m);
 
 struct AccelOptions {
   /// RTC_SCENE_FLAG_ROBUST: watertight triangle tests and conservative box tests, at some
-  /// cost in speed. Config key `robust`. Measured here: the default kernel lets about 2% of
-  /// rays aimed exactly at shared edges and vertices slip through (none of 10^6 random rays
-  /// from inside a closed icosphere); robust mode lets none through. Robust mode also reports
-  /// a hit at t = 0 for a ray starting exactly on a triangle (the default mode does not).
+  /// cost in speed. Config key `robust`. The default kernel lets some rays aimed exactly at
+  /// shared edges and vertices slip through (docs/measurements.md); robust mode lets none
+  /// through. Robust mode also reports a hit at t = 0 for a ray starting exactly on a triangle
+  /// (the default mode does not).
   bool robust = false;
   /// BVH build quality. Config key `build_quality`: low | medium | high.
   BuildQuality build_quality = BuildQuality::Medium;

@@ -2,15 +2,20 @@
 // created by name; an unknown name is a ConfigError that lists the known ones; tests iterate
 // names() so that a newly registered component is tested the moment it exists.
 //
-// Each family owns one function-local registry that an explicit register_builtin_*() fills on
-// first use, so there is no static-initialisation order to get wrong and no linker dropping
-// self-registering objects from static libraries.
+// Each family owns one function-local registry, empty until the application's one explicit
+// registration step fills it (register_all() in scripts/; each library contributes its own
+// components through its register_*() function: core/register.h, classical/register.h,
+// neural/register.h). So there is no static-initialisation order to get wrong, no linker
+// dropping self-registering objects from static libraries, and any library can add to a family
+// that another one owns (classical/ adds integrators to core's family). Looking a name up in a
+// family nobody filled is a bug (NR_CHECK), never an empty list that a test would pass over.
 #pragma once
 
 #include <algorithm>
 #include <functional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "core/base/check.h"
@@ -52,6 +57,7 @@ class Registry<Product(Args...)> {
   /// The entry for `name`, or a ConfigError at `where` (about `key`) listing the known names.
   const Entry& get(std::string_view name, const SourceLocation& where = {},
                    const std::string& key = {}) const {
+    require_filled();
     if (const Entry* e = find(name)) return *e;
     throw ConfigError(where, key,
                       "unknown " + m_family + " '" + std::string(name) + "'" +
@@ -64,17 +70,44 @@ class Registry<Product(Args...)> {
 
   /// Registered names, sorted.
   std::vector<std::string> names() const {
+    require_filled();
     std::vector<std::string> out;
     for (const auto& e : m_entries) out.push_back(e.name);
     std::sort(out.begin(), out.end());
     return out;
   }
-  const std::vector<Entry>& entries() const { return m_entries; }
+  /// Entries in registration order.
+  const std::vector<Entry>& entries() const {
+    require_filled();
+    return m_entries;
+  }
+  bool empty() const { return m_entries.empty(); }
   const std::string& family() const { return m_family; }
 
  private:
+  void require_filled() const {
+    NR_CHECK_MSG(!m_entries.empty(),
+                 "no {} is registered: the program must call register_all() (scripts/cli/"
+                 "register_all.h) or its library's register function before using the family",
+                 m_family);
+  }
+
   std::string m_family;
   std::vector<Entry> m_entries;
 };
+
+/// A family's names and one-line docs, for listings that must not depend on the family's
+/// headers (`nrlab info` lists LibTorch families without including LibTorch).
+struct ComponentFamily {
+  std::string family;
+  std::vector<std::pair<std::string, std::string>> entries;  ///< (name, doc), sorted by name
+};
+
+template <class R>
+ComponentFamily describe_family(const R& registry) {
+  ComponentFamily f{registry.family(), {}};
+  for (const auto& name : registry.names()) f.entries.emplace_back(name, registry.get(name).doc);
+  return f;
+}
 
 }  // namespace nrlab

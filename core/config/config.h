@@ -51,6 +51,8 @@ struct ConfigNode {
   bool is_default = false;                         ///< inserted from an accessor's default
   mutable bool used = false;                       ///< read by an accessor
   mutable std::vector<std::string> queried;        ///< Map: every key asked for
+  /// Document root only: the `parent:` files merged into it, nearest first (canonical paths).
+  std::vector<std::string> parent_files;
 
   Entry* find(std::string_view key);
   const Entry* find(std::string_view key) const;
@@ -130,6 +132,8 @@ class Config {
   const std::string& path() const { return m_path; }
   std::string path_of(std::string_view key) const;
   const std::string& schema() const { return m_schema; }
+  /// The `parent:` files merged into this document, nearest first (empty below the root).
+  const std::vector<std::string>& parent_files() const { return m_node->parent_files; }
 
   /// Throws ConfigError about `key` (at its location when present, else at this map).
   [[noreturn]] void fail(std::string_view key, const std::string& message) const;

@@ -143,6 +143,7 @@ Config Config::parse(std::string_view yaml, const std::string& source_name, std:
   std::error_code ec;
   chain.push_back(fs::weakly_canonical(source_name, ec).string());
   root = resolve_parents(root, source_name, chain);
+  root->parent_files.assign(chain.begin() + 1, chain.end());
   Config c(root, "", std::move(schema));
   c.m_node->used = true;
   return c;

@@ -403,6 +403,29 @@ RunRecord run_sweep_task(const fs::path& sweep_dir, int index, int threads,
   return rec;
 }
 
+void validate_sweep(const SweepSpec& spec, const SweepPlan& plan, const RunValidator& validate) {
+  // Checks are quiet (a warning per run would bury the one error); they change nothing else.
+  struct QuietLog {
+    LogLevel level = log_level();
+    QuietLog() { set_log_level(std::max(level, LogLevel::Warn)); }
+    ~QuietLog() { set_log_level(level); }
+  } quiet;
+  std::vector<const SweepRun*> all;
+  if (plan.reference) all.push_back(&*plan.reference);
+  for (const SweepRun& r : plan.runs) all.push_back(&r);
+  for (const SweepRun* r : all) {
+    std::vector<std::string> overrides;
+    for (const Assignment& a : r->overrides) overrides.push_back(a.text());
+    try {
+      validate(spec.command, spec.base, overrides);
+    } catch (const Error& e) {
+      throw ConfigError({spec.file.string()}, "",
+                        format("run '{}' ({}) is invalid: {}", r->name, join(overrides, " "),
+                               e.what()));
+    }
+  }
+}
+
 SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options,
                        const RunValidator& validate) {
   const fs::path dir = sweep_folder(spec, options);
@@ -416,33 +439,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options,
   if (plan.runs.empty()) throw ConfigError({spec.file.string()}, "axes", "the sweep has no runs");
 
   // Every run's config is checked before anything runs or is written.
-  {
-    const LogLevel level = log_level();
-    set_log_level(LogLevel::Warn);
-    const int saved_threads = num_threads();
-    try {
-      std::vector<const SweepRun*> all;
-      if (plan.reference) all.push_back(&*plan.reference);
-      for (const SweepRun& r : plan.runs) all.push_back(&r);
-      for (const SweepRun* r : all) {
-        std::vector<std::string> overrides;
-        for (const Assignment& a : r->overrides) overrides.push_back(a.text());
-        try {
-          validate(spec.command, spec.base, overrides);
-        } catch (const Error& e) {
-          throw ConfigError({spec.file.string()}, "",
-                            format("run '{}' ({}) is invalid: {}", r->name, join(overrides, " "),
-                                   e.what()));
-        }
-      }
-    } catch (...) {
-      set_log_level(level);
-      set_num_threads(saved_threads);
-      throw;
-    }
-    set_log_level(level);
-    set_num_threads(saved_threads);
-  }
+  validate_sweep(spec, plan, validate);
 
   // The folder: a new one, or the same sweep resumed.
   Json plan_json = plan_to_json(spec, plan);

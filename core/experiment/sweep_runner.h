@@ -61,6 +61,11 @@ struct SweepOutcome {
   bool interrupted = false;
 };
 
+/// Checks every run of `plan` (the reference first) with `validate`, before anything runs or
+/// is written: ConfigError naming the run and its overrides for the first invalid one. The
+/// validator builds, renders and writes nothing, so neither does this.
+void validate_sweep(const SweepSpec& spec, const SweepPlan& plan, const RunValidator& validate);
+
 /// Runs (or resumes) a sweep: validates every run first, then executes the unfinished ones
 /// with the chosen executor and writes results.csv / results.jsonl. A failed run is recorded
 /// and does not stop the others. SIGINT / SIGTERM stop the runs in flight cleanly (they are

@@ -355,6 +355,20 @@ Image read_image(const std::filesystem::path& path, const ReadOptions& options) 
   return read_impl(path.string(), file_format, nullptr, options);
 }
 
+std::pair<int, int> read_image_size(const std::filesystem::path& path) {
+  const ImageFormat file_format = image_format_for_path(path);
+  require_file(path, "image");
+  ensure_oiio_threads();
+  const std::string name = path.string();
+  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::create(oiio_format_name(file_format));
+  OIIO::ImageSpec spec;
+  if (!in || !in->open(name, spec))
+    throw InputError(name, "cannot read image: " + take_error(in.get()));
+  if (spec.width <= 0 || spec.height <= 0)
+    throw InputError(name, format("the image has size {}x{}", spec.width, spec.height));
+  return {spec.width, spec.height};
+}
+
 Image read_image_from_memory(std::span<const uint8_t> bytes, const std::string& name_for_messages,
                              const ReadOptions& options) {
   if (bytes.empty()) throw InputError(name_for_messages, "image data is empty");

@@ -21,6 +21,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "core/image/image.h"
 
@@ -74,6 +75,10 @@ struct WriteOptions {
 /// zero outside the data). InputError naming the file when it is missing, has an unsupported
 /// extension, is corrupt or truncated, has zero size or more than 4 channels.
 Image read_image(const std::filesystem::path& path, const ReadOptions& options = {});
+
+/// The width and height of an image file from its header, without decoding the pixels (what a
+/// dataset check needs). InputError naming the file when it is missing or not a readable image.
+std::pair<int, int> read_image_size(const std::filesystem::path& path);
 
 /// Reads an encoded image held in memory (a glTF buffer view, an archive member). The format is
 /// recognized from the data's signature (PNG, JPEG, EXR or HDR), not from a name.

@@ -27,23 +27,13 @@ void IntegratorCounters::add(const IntegratorCounters& o) {
   bsdf_failures += o.bsdf_failures;
 }
 
-void register_builtin_integrators(IntegratorRegistry& registry) {
-  register_aov_integrators(registry);
-  register_ao_integrator(registry);
-  register_path_integrators(registry);
-}
-
-const IntegratorRegistry& integrator_registry() {
-  static const IntegratorRegistry registry = [] {
-    IntegratorRegistry r("integrator");
-    register_builtin_integrators(r);
-    return r;
-  }();
+IntegratorRegistry& integrator_registry() {
+  static IntegratorRegistry registry("integrator");
   return registry;
 }
 
 std::unique_ptr<Integrator> create_integrator(const Config& cfg) {
-  std::string type = cfg.get<std::string>("type", "ao");
+  std::string type = cfg.get<std::string>("type", "path");
   return integrator_registry().get(type, cfg.where("type"), cfg.path_of("type")).factory(cfg);
 }
 

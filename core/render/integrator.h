@@ -1,6 +1,7 @@
 // Integrators: what a camera ray sees. One interface for the ground-truth path tracer, the
-// simple AOV integrators (albedo, normals, depth) and ambient occlusion; all are created by
-// name from one registry (tests iterate it).
+// simple AOV integrators (albedo, normals, depth) registered by core, the classical techniques
+// registered by classical/ (ambient occlusion, probes) and the neural ones registered by
+// neural/; all are created by name from one registry (tests iterate it).
 #pragma once
 
 #include <memory>
@@ -101,16 +102,16 @@ class Integrator {
 
 using IntegratorRegistry = Registry<std::unique_ptr<Integrator>(const Config&)>;
 
-/// The integrator registry, filled by register_builtin_integrators() on first use.
-const IntegratorRegistry& integrator_registry();
-void register_builtin_integrators(IntegratorRegistry& registry);
+/// Every integrator, by `integrator.type`. Empty until the registration step: core's own come
+/// from register_core() (core/register.h), other libraries add theirs (classical/register.h).
+IntegratorRegistry& integrator_registry();
 
-/// The integrator named by `type` in `cfg` (default "ao"), configured from the rest of `cfg`.
+/// The integrator named by `type` in `cfg` (default "path": core's ground truth, the one
+/// integrator every build registers), configured from the rest of `cfg`.
 std::unique_ptr<Integrator> create_integrator(const Config& cfg);
 
-// Built-in integrators (core/render/integrators/).
+// Core's integrators (core/render/integrators/), added by register_core().
 void register_aov_integrators(IntegratorRegistry& registry);
-void register_ao_integrator(IntegratorRegistry& registry);
 void register_path_integrators(IntegratorRegistry& registry);
 
 }  // namespace nrlab

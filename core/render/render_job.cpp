@@ -69,9 +69,8 @@ RenderSetup read_render_setup(const Config& cfg, const std::string& name_in,
   if (!cfg.has("scene"))
     cfg.fail("scene", "a render config needs a scene (builtin:NAME, a file, or a map)");
   RenderSetup s;
-  int threads = cfg.get<int>("threads", 0);
-  if (threads < 0) cfg.fail("threads", "must be >= 0 (0 = all cores)");
-  set_num_threads(threads);
+  s.threads = cfg.get<int>("threads", 0);
+  if (s.threads < 0) cfg.fail("threads", "must be >= 0 (0 = all cores)");
 
   Config film_cfg = cfg.child("film");
   s.resolution = film_cfg.get<Vec2i>("resolution", {256, 256});
@@ -145,6 +144,7 @@ RenderJobResult render_job(const Config& cfg, const fs::path& out, const std::st
   const CameraDesc& cam_desc = *setup.camera;
   Camera camera(cam_desc, resolution);
   if (check_only) return {};
+  set_num_threads(setup.threads);
 
   Image reference;
   if (!reference_path.empty()) {

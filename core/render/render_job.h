@@ -27,6 +27,7 @@ namespace nrlab {
 /// scene's camera named `camera_name`, or the scene's first; none if it has none). What
 /// run_render_job renders, and what jobs that render many views of a scene start from.
 struct RenderSetup {
+  int threads = 0;  ///< `threads` (0 = all cores); applied when the job runs, not when read
   Scene scene;
   Vec2i resolution{256, 256};
   PixelFilter filter;
@@ -41,8 +42,9 @@ struct RenderSetup {
   std::optional<CameraDesc> camera;
 };
 
-/// Reads every key of a render config (and sets the thread count); `read_more` reads further
-/// sections before the unknown-key check (a dataset config's `dataset:`). Loads the scene.
+/// Reads every key of a render config; `read_more` reads further sections before the
+/// unknown-key check (a dataset config's `dataset:`). Loads the scene; changes no global state
+/// (the thread count is applied by the job that runs it).
 RenderSetup read_render_setup(const Config& config, const std::string& name,
                               const std::function<void()>& read_more = {});
 

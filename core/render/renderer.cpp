@@ -40,6 +40,7 @@ RenderResult render(const RenderContext& ctx, Integrator& integrator, const Samp
   NR_CHECK_MSG(!ctx.ray_log || num_threads() == 1, "recording rays needs one thread, not {}",
                num_threads());
   integrator.prepare(ctx);
+  counter("render.images").add(1);  // what checking a config must never do
   RenderResult result{Film(res, integrator.outputs_radiance())};
   if (!options.aovs.empty()) result.aovs = std::make_unique<AovBuffers>(res, options.aovs);
   AovBuffers* aovs = result.aovs.get();

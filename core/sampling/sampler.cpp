@@ -22,12 +22,8 @@ void register_builtin_samplers(SamplerRegistry& registry) {
   registry.add("sobol", "padded Owen-scrambled Sobol (0,2)-sequence", &SobolSampler::from_config);
 }
 
-const SamplerRegistry& sampler_registry() {
-  static const SamplerRegistry registry = [] {
-    SamplerRegistry r("sampler");
-    register_builtin_samplers(r);
-    return r;
-  }();
+SamplerRegistry& sampler_registry() {
+  static SamplerRegistry registry("sampler");
   return registry;
 }
 

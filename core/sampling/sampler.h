@@ -65,8 +65,8 @@ struct SamplerConfig {
 
 using SamplerRegistry = Registry<std::unique_ptr<Sampler>(const Config&)>;
 
-/// The sampler family's registry, filled by register_builtin_samplers() on first use.
-const SamplerRegistry& sampler_registry();
+/// The sampler family's registry, filled by the registration step (register_core()).
+SamplerRegistry& sampler_registry();
 /// Adds independent, stratified, halton and sobol to `registry`.
 void register_builtin_samplers(SamplerRegistry& registry);
 

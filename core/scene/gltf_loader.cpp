@@ -340,6 +340,13 @@ void append_gltf(Scene& scene, const fs::path& file, const Transform& world_from
                       format("must be positive, got {}", options.lumens_per_watt));
   std::string tiny_warnings;
   const tinygltf::Model model = gltf::parse(file, &tiny_warnings);
+  // The file and the external files tinygltf read for it (buffers, images).
+  scene.add_file(file);
+  auto add_external = [&](const std::string& uri) {
+    if (!uri.empty() && uri.rfind("data:", 0) != 0) scene.add_file(resolve_relative(uri, file));
+  };
+  for (const tinygltf::Buffer& b : model.buffers) add_external(b.uri);
+  for (const tinygltf::Image& im : model.images) add_external(im.uri);
   gltf::Context ctx{
       model, file.string(), options, scene, std::string(trim(tiny_warnings)), {}, -1, {}, {}, {}};
   for (const std::string& line : split(ctx.tinygltf_warnings, '\n'))

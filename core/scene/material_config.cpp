@@ -174,6 +174,7 @@ void parse_textures(const Config& root, Scene& scene, SceneNames& names) {
       // Colour textures are sRGB-encoded in PNG/JPEG files; data textures (roughness, normal
       // maps) hold their values directly. EXR and HDR are always linear.
       fs::path file = tc.require_path("file");
+      scene.add_file(file);
       std::string space = tc.get_choice("color_space", "srgb", {"srgb", "linear"});
       ReadOptions ro;
       ro.ldr_encoding = space == "srgb" ? LdrEncoding::Srgb : LdrEncoding::Raw;

@@ -116,6 +116,7 @@ int ObjParser::material_index(const std::string& name) {
       if (t == m_textures.end()) {
         m_scene.textures.push_back(
             obj::load_texture_file(it->second.map_kd, true, it->second.map_kd_where));
+        m_scene.add_file(it->second.map_kd);
         t = m_textures.emplace(path, static_cast<int>(m_scene.textures.size()) - 1).first;
       }
       m.base_color_texture.texture = t->second;
@@ -188,6 +189,7 @@ Mesh ObjParser::finish(MeshBuilder& b) {
 
 void ObjParser::run(const Transform& world_from_file) {
   const std::string text = read_file(m_file);
+  m_scene.add_file(m_file);
   std::set<std::string> warned;
   obj::for_each_statement(text, [&](std::string_view line, const std::vector<std::string_view>& t,
                                     int line_no) {
@@ -225,10 +227,14 @@ void ObjParser::run(const Transform& world_from_file) {
       fs::path whole = resolve_relative(rest(), m_file);
       std::error_code ec;
       if (t.size() > 2 && !fs::is_regular_file(whole, ec)) {
-        for (size_t k = 1; k < t.size(); ++k)
-          obj::read_mtl(resolve_relative(std::string(t[k]), m_file), at, m_mtl);
+        for (size_t k = 1; k < t.size(); ++k) {
+          const fs::path mtl = resolve_relative(std::string(t[k]), m_file);
+          obj::read_mtl(mtl, at, m_mtl);
+          m_scene.add_file(mtl);
+        }
       } else {
         obj::read_mtl(whole, at, m_mtl);
+        m_scene.add_file(whole);
       }
     } else if (t[0] == "s") {
       // Smoothing groups: nrlab uses the file's vn (or flat / smooth_missing_normals).

@@ -112,6 +112,11 @@ SceneStats Scene::stats() const {
   return s;
 }
 
+void Scene::add_file(const std::filesystem::path& file) {
+  const std::string p = std::filesystem::absolute(file).lexically_normal().string();
+  if (std::find(files.begin(), files.end(), p) == files.end()) files.push_back(p);
+}
+
 int Scene::find_material(const std::string& n) const {
   for (size_t i = 0; i < materials.size(); ++i)
     if (materials[i].name == n) return static_cast<int>(i);

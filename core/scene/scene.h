@@ -7,6 +7,7 @@
 // load time).
 #pragma once
 
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -218,6 +219,13 @@ struct Scene {
   std::vector<Light> lights;
   std::vector<CameraDesc> cameras;
   Environment environment;
+  /// Every file the loaders read to make this scene (scene files and their parents, meshes,
+  /// MTL files, glTF buffers, textures, environment maps): absolute paths in first-read
+  /// order, each once. What decides that a scene changed (the dataset cache key hashes them).
+  std::vector<std::string> files;
+
+  /// Adds `file` to `files` (made absolute; a file already listed is not added again).
+  void add_file(const std::filesystem::path& file);
 
   /// World-space bounds of all instances.
   Bounds3f bounds() const;

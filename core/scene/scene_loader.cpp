@@ -366,6 +366,7 @@ void parse_environment(const Config& root, Scene& scene) {
   } else if (type == "image") {
     // An equirectangular (latitude-longitude) map; see Environment in scene.h for the mapping.
     fs::path file = e.require_path("file");
+    scene.add_file(file);
     Image img = read_image(file);
     if (!img.all_finite())
       throw InputError(file.string(), "environment map contains NaN or infinite values");
@@ -409,7 +410,14 @@ Scene load_scene(const std::string& spec) {
   fs::path path(spec);
   if (ends_with_ci(spec, ".yaml") || ends_with_ci(spec, ".yml")) {
     Config cfg = Config::load(path, "scene");
-    return load_scene(cfg, spec);
+    Scene scene = load_scene(cfg, spec);
+    // The scene file and its parents first, then what they referenced (already listed).
+    std::vector<std::string> referenced = std::move(scene.files);
+    scene.files.clear();
+    scene.add_file(path);
+    for (const std::string& p : cfg.parent_files()) scene.add_file(p);
+    for (const std::string& p : referenced) scene.add_file(p);
+    return scene;
   }
   if (ends_with_ci(spec, ".gltf") || ends_with_ci(spec, ".glb")) return load_gltf(path);
   if (ends_with_ci(spec, ".obj")) return load_obj(path);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "core/base/error.h"
 #include "core/base/format.h"
@@ -134,6 +135,10 @@ MultiViewSplit load_blender_split(const fs::path& root, const std::string& split
     Intrinsics k = read_intrinsics(f, top, where);
 
     int img_w = k.width, img_h = k.height;
+    if (!options.load_images && (img_w <= 0 || img_h <= 0)) {
+      // No pixels wanted, but the focal length from an angle needs the size: the header has it.
+      std::tie(img_w, img_h) = read_image_size(fr.image_path);
+    }
     if (options.load_images) {
       ReadOptions ro;
       ro.ldr_encoding = LdrEncoding::Raw;  // display values, as NeRF trains and evaluates on

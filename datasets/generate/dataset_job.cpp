@@ -31,24 +31,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Split {
-  std::string name;
-  int count = 0;
-  CameraPath path;
-};
-
-struct DatasetOptions {
-  std::string name;
-  std::vector<Split> splits;
-  float fov_x_deg = 40.f;
-  bool alpha = true;
-  bool exr = true;
-  std::vector<Aov> aovs;
-  bool noise_ceiling = true;
-  fs::path cache = "runs/datasets";
-  std::vector<float> background{1.f, 1.f, 1.f};
-};
-
 CameraPath read_path(const Config& c) {
   CameraPath p;
   p.kind = CameraPath::parse_kind(c.get_choice("type", "hemisphere", {"sphere", "hemisphere", "spiral"}));
@@ -79,7 +61,7 @@ DatasetOptions read_dataset(const Config& root, const std::string& name_in) {
   Config splits = d.child("splits");
   const std::vector<std::pair<const char*, int>> defaults = {{"train", 100}, {"val", 10}, {"test", 20}};
   for (size_t k = 0; k < defaults.size(); ++k) {
-    Split s;
+    DatasetSplit s;
     s.name = defaults[k].first;
     s.count = splits.get<int>(s.name, defaults[k].second);
     if (s.count < 1 || s.count > 100000) splits.fail(s.name, "must be in [1, 100000]");
@@ -108,15 +90,28 @@ uint64_t fnv1a(std::string_view s, uint64_t h = 1469598103934665603ull) {
   return h;
 }
 
-/// The bytes that decide what a dataset holds: the resolved config and the scene's source.
-std::string scene_identity(const Config& cfg) {
+/// The bytes that decide what the scene is: a built-in scene's text, or every file the loaders
+/// read for it (each path with its size and contents), so a changed mesh, texture or parent
+/// file gives another key. An inline scene is part of the resolved config.
+std::string scene_identity(const Config& cfg, const Scene& scene) {
   Config node = cfg.node("scene");
   if (!node.is_scalar()) return "inline scene";
-  std::string spec = node.as<std::string>();
+  const std::string spec = node.as<std::string>();
   if (spec.rfind("builtin:", 0) == 0) return std::string(builtin_scene_source(spec.substr(8)));
-  const fs::path file = cfg.require_path("scene");
-  std::error_code ec;
-  return read_file(file) + format("|{}", fs::file_size(file, ec));
+  std::string id;
+  for (const std::string& file : scene.files) {
+    const std::string bytes = read_file(file);
+    id += format("{}|{}|{:016x}\n", file, bytes.size(), fnv1a(bytes));
+  }
+  return id;
+}
+
+/// The resolved config without `threads`: the images are the same bits for any thread count
+/// (tested), so `nrlab dataset --threads 1` finds what a run with all cores rendered.
+std::string config_identity(const Config& cfg) {
+  std::shared_ptr<ConfigNode> root = cfg.raw()->clone();
+  std::erase_if(root->entries, [](const ConfigNode::Entry& e) { return e.key == "threads"; });
+  return Config(root, "", cfg.schema()).to_yaml();
 }
 
 Json matrix_json(const Matrix4& m) {
@@ -131,30 +126,54 @@ Json matrix_json(const Matrix4& m) {
 
 }  // namespace
 
-DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const std::string& name_in) {
-  Stopwatch wall;
-  DatasetOptions o;
-  RenderSetup setup = read_render_setup(cfg, name_in, [&] { o = read_dataset(cfg, name_in); });
-  const Vec2i res = setup.resolution;
-
-  // The cache key: the resolved config (defaults included), the scene's bytes, nrlab's version
+DatasetJob read_dataset_job(const Config& cfg, const fs::path& out, const std::string& name_in) {
+  DatasetJob job;
+  job.setup = read_render_setup(cfg, name_in, [&] { job.options = read_dataset(cfg, name_in); });
+  // The cache key: the resolved config (defaults included), the scene's files, nrlab's version
   // and the revision of the samplers' sequences (a dataset rendered with other random numbers
   // is not the one this build would render).
-  const std::string identity = cfg.to_yaml() + "\n--\n" + scene_identity(cfg) + "\n--\n" +
-                               build_info().version +
+  const std::string identity = config_identity(cfg) + "\n--\n" + scene_identity(cfg, job.setup.scene) +
+                               "\n--\n" + build_info().version +
                                format(" samplers r{}", kSamplerSequenceRevision);
-  const std::string hash = format("{:016x}", fnv1a(identity));
-  const fs::path dir =
-      fs::absolute(out.empty() ? o.cache / (o.name + "-" + hash.substr(0, 12)) : out).lexically_normal();
-  if (fs::exists(dir / "dataset.json")) {
-    Json info = Json::parse_file((dir / "dataset.json").string());
-    if (const Json* h = info.find("hash"); h && h->as_string() == hash) {
-      log_info("dataset {} is cached in {}", o.name, dir.string());
-      return {dir, true, info};
-    }
-    if (!out.empty())
-      throw InputError(dir.string(), "holds another dataset (a different config); choose another --out");
+  job.hash = format("{:016x}", fnv1a(identity));
+  job.dir = fs::absolute(out.empty() ? job.options.cache / (job.options.name + "-" + job.hash.substr(0, 12))
+                                     : out)
+                .lexically_normal();
+  return job;
+}
+
+void check_dataset_config(const Config& cfg) {
+  read_dataset_job(cfg, {}, "check");
+}
+
+std::optional<Json> DatasetJob::cached(bool explicit_out) const {
+  if (!fs::exists(dir / "dataset.json")) return std::nullopt;
+  Json info = Json::parse_file((dir / "dataset.json").string());
+  if (const Json* h = info.find("hash"); h && h->is_string() && h->as_string() == hash) return info;
+  if (explicit_out)
+    throw InputError(dir.string(), "holds another dataset (a different config); choose another --out");
+  return std::nullopt;
+}
+
+std::optional<fs::path> find_cached_dataset(const Config& cfg, const std::string& name) {
+  const DatasetJob job = read_dataset_job(cfg, {}, name);
+  if (job.cached(false)) return job.dir;
+  return std::nullopt;
+}
+
+DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const std::string& name_in) {
+  Stopwatch wall;
+  DatasetJob job = read_dataset_job(cfg, out, name_in);
+  RenderSetup& setup = job.setup;
+  const DatasetOptions& o = job.options;
+  const std::string& hash = job.hash;
+  const fs::path& dir = job.dir;
+  const Vec2i res = setup.resolution;
+  if (std::optional<Json> info = job.cached(!out.empty())) {
+    log_info("dataset {} is cached in {}", o.name, dir.string());
+    return {dir, true, *info};
   }
+  set_num_threads(setup.threads);
 
   // Rendering: this job's timers and counters start here (a cached dataset, found by a training
   // run, leaves the caller's alone).
@@ -178,7 +197,7 @@ DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const s
   const double focal = 0.5 * res.x / std::tan(fov_x / 2);  // pixels
 
   int total = 0;
-  for (const Split& s : o.splits) total += s.count;
+  for (const DatasetSplit& s : o.splits) total += s.count;
   ProgressBar bar("dataset", total, "views");
   log_info("dataset {}: {} views at {}x{}, {} spp, {}, {} threads", o.name, total, res.x, res.y,
            setup.sampler->samples_per_pixel(), setup.integrator->to_string(), num_threads());
@@ -195,7 +214,7 @@ DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const s
   };
   Json info = Json::object();
   try {
-    for (const Split& split : o.splits) {
+    for (const DatasetSplit& split : o.splits) {
       const std::vector<Transform> poses = split.path.poses(split.count);
       Json frames = Json::array();
       for (int i = 0; i < split.count; ++i) {
@@ -225,7 +244,11 @@ DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const s
           const Image a = mean.with_channels(3), b = again.film.mean().with_channels(3);
           Json nc = Json::object();
           nc.set("view", "test/r_000");
-          nc.set("psnr_srgb", psnr_srgb(b, a));
+          // Two identical renders (a noiseless scene) have an infinite PSNR, which JSON writes
+          // as null: `identical` says so, and readers take null as no ceiling.
+          const double ceiling = psnr_srgb(b, a);
+          nc.set("psnr_srgb", ceiling);
+          nc.set("identical", std::isinf(ceiling));
           nc.set("rmse", std::sqrt(mse(b, a)));
           nc.set("note", "PSNR between two independent renders of one test view: metrics "
                          "against this ground truth are meaningful only well below it");
@@ -251,7 +274,7 @@ DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const s
     info.set("spp", setup.sampler->samples_per_pixel());
     info.set("integrator", setup.integrator->to_string());
     Json counts = Json::object();
-    for (const Split& s : o.splits) counts.set(s.name, s.count);
+    for (const DatasetSplit& s : o.splits) counts.set(s.name, s.count);
     info.set("views", counts);
     info.set("alpha", o.alpha);
     Json bg = Json::array();

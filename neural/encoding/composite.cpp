@@ -64,12 +64,16 @@ class CompositeEncoding : public Encoding {
   std::vector<Slice> m_slices;
 };
 
-EncodingPtr create_composite(const Config& cfg, int in_dims) {
+EncodingBuilder read_composite(const Config& cfg, int in_dims) {
   if (!cfg.has("nested")) cfg.fail("composite encoding needs `nested`, a list of encodings");
   const std::vector<Config> nested = cfg.sequence("nested");
   if (nested.empty()) cfg.fail("nested", "the list of nested encodings is empty");
   // 1. Slice sizes: every element names n_dims_to_encode, except that the last may take the rest.
-  std::vector<CompositeEncoding::Slice> slices;
+  struct SliceOptions {
+    int offset = 0, n_dims = 0;
+    EncodingBuilder build;
+  };
+  std::vector<SliceOptions> slices;
   int offset = 0;
   for (size_t i = 0; i < nested.size(); ++i) {
     const Config& e = nested[i];
@@ -88,7 +92,7 @@ EncodingPtr create_composite(const Config& cfg, int in_dims) {
              format("the slices take {} or more input dimensions, but the input has {}",
                     offset + std::max(n_dims, 1), in_dims));
     // 2. The nested encoding of its slice (its own keys are read by its factory).
-    slices.push_back({offset, n_dims, create_encoding(e, n_dims)});
+    slices.push_back({offset, n_dims, read_encoding(e, n_dims)});
     offset += n_dims;
   }
   if (offset != in_dims)
@@ -96,13 +100,17 @@ EncodingPtr create_composite(const Config& cfg, int in_dims) {
              format("the slices take {} input dimensions, but the input has {} (leave out "
                     "the last n_dims_to_encode to take the rest)",
                     offset, in_dims));
-  return std::make_shared<CompositeEncoding>(in_dims, std::move(slices));
+  return [in_dims, slices] {
+    std::vector<CompositeEncoding::Slice> built;
+    for (const SliceOptions& s : slices) built.push_back({s.offset, s.n_dims, s.build()});
+    return EncodingPtr(std::make_shared<CompositeEncoding>(in_dims, std::move(built)));
+  };
 }
 
 }  // namespace
 
 void register_composite_encoding(EncodingRegistry& r) {
-  r.add("composite", "nested encodings applied to consecutive input slices", create_composite);
+  r.add("composite", "nested encodings applied to consecutive input slices", read_composite);
 }
 
 }  // namespace nrlab::neural

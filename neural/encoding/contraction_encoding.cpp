@@ -56,7 +56,7 @@ class ContractionEncoding : public Encoding {
   EncodingPtr m_nested;
 };
 
-EncodingPtr create_contraction(const Config& cfg, int in_dims) {
+EncodingBuilder read_contraction(const Config& cfg, int in_dims) {
   const std::string kind = cfg.get_choice("contraction", "mipnerf360", {"mipnerf360", "log"});
   const double radius = cfg.get<double>("radius", 1.0);
   if (!(radius > 0) || !std::isfinite(radius))
@@ -75,17 +75,20 @@ EncodingPtr create_contraction(const Config& cfg, int in_dims) {
   }
   if (!cfg.has("nested"))
     cfg.fail("contraction encoding needs `nested`, the encoding of the contracted point");
-  EncodingPtr nested = create_encoding(cfg.child("nested"), in_dims);
-  return std::make_shared<ContractionEncoding>(
-      in_dims, kind == "log" ? ContractionKind::Log : ContractionKind::MipNerf360, norm, radius,
-      max_distance, std::move(nested));
+  EncodingBuilder nested = read_encoding(cfg.child("nested"), in_dims);
+  const ContractionKind contraction =
+      kind == "log" ? ContractionKind::Log : ContractionKind::MipNerf360;
+  return [=] {
+    return EncodingPtr(std::make_shared<ContractionEncoding>(in_dims, contraction, norm, radius,
+                                                             max_distance, nested()));
+  };
 }
 
 }  // namespace
 
 void register_contraction_encoding(EncodingRegistry& r) {
   r.add("contraction", "contracts unbounded inputs into [0, 1]^D for a nested encoding",
-        create_contraction);
+        read_contraction);
 }
 
 }  // namespace nrlab::neural

@@ -4,6 +4,7 @@
 // NRC, NIV and image fitting; an encoding's out_dim() sizes the network that follows it.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -36,18 +37,28 @@ class Encoding : public torch::nn::Module {
 
 using EncodingPtr = std::shared_ptr<Encoding>;
 
-/// Factories take the encoding's config map (its `type` key already read) and the input
-/// dimension given by the caller.
-using EncodingRegistry = Registry<EncodingPtr(const Config& cfg, int in_dims)>;
+/// An encoding config read and validated but not built (options apart from objects): calling
+/// it builds the module, e.g. allocates and initializes a hash grid's table. Reading a config
+/// (checking a sweep's runs) never builds.
+using EncodingBuilder = std::function<EncodingPtr()>;
 
-/// Every built-in encoding, by `type` name (registered on first use).
-const EncodingRegistry& encodings();
+/// Factories read the encoding's config map (its `type` key already read) for the input
+/// dimension given by the caller and return the builder.
+using EncodingRegistry = Registry<EncodingBuilder(const Config& cfg, int in_dims)>;
 
-/// Builds the encoding described by `cfg` (a map with `type` and that type's keys) for inputs
-/// of `in_dims` dimensions. ConfigError (file:line) for an unknown type or a bad value.
+/// Every encoding, by `type` name; filled by the registration step (register_neural()).
+EncodingRegistry& encodings();
+/// Adds every encoding of neural/encoding/ to `r`.
+void register_builtin_encodings(EncodingRegistry& r);
+
+/// Reads and validates the encoding described by `cfg` (a map with `type` and that type's keys)
+/// for inputs of `in_dims` dimensions. ConfigError (file:line) for an unknown type or a bad
+/// value.
+EncodingBuilder read_encoding(const Config& cfg, int in_dims);
+/// read_encoding(), then builds it.
 EncodingPtr create_encoding(const Config& cfg, int in_dims);
 
-// Registration, one function per file (called by encodings() on first use).
+// Registration, one function per file (called by register_builtin_encodings()).
 void register_identity_encoding(EncodingRegistry& r);
 void register_frequency_encoding(EncodingRegistry& r);
 void register_spherical_harmonics_encoding(EncodingRegistry& r);

@@ -56,14 +56,16 @@ class FrequencyEncoding : public Encoding {
 
 void register_frequency_encoding(EncodingRegistry& r) {
   r.add("frequency", "NeRF positional encoding: sin and cos of 2^k pi x",
-        [](const Config& cfg, int in_dims) {
+        [](const Config& cfg, int in_dims) -> EncodingBuilder {
           const int n_frequencies = cfg.get<int>("n_frequencies", 6);
           // 2^k must stay exact in float32 phases; beyond ~24 octaves sin(2^k pi x) is noise
           // anyway.
           if (n_frequencies < 1 || n_frequencies > 24)
             cfg.fail("n_frequencies", format("must be in [1, 24], got {}", n_frequencies));
           const bool include_input = cfg.get<bool>("include_input", false);
-          return std::make_shared<FrequencyEncoding>(in_dims, n_frequencies, include_input);
+          return [=]() -> EncodingPtr {
+            return std::make_shared<FrequencyEncoding>(in_dims, n_frequencies, include_input);
+          };
         });
 }
 

@@ -217,11 +217,13 @@ std::string HashGridEncoding::input_domain() const {
 
 void register_hashgrid_encoding(EncodingRegistry& r) {
   r.add("hashgrid", "multiresolution hash encoding (instant-ngp), fused CPU kernels",
-        [](const Config& cfg, int in_dims) -> EncodingPtr {
+        [](const Config& cfg, int in_dims) -> EncodingBuilder {
           if (in_dims > kHashGridMaxDims)
             cfg.fail(format("hashgrid: inputs of {} dimensions; at most {} are supported", in_dims,
                             kHashGridMaxDims));
-          return std::make_shared<HashGridEncoding>(HashGridConfig::from_config(cfg), in_dims);
+          // The table is allocated when the builder runs, not while the config is read.
+          const HashGridConfig config = HashGridConfig::from_config(cfg);
+          return [config, in_dims] { return std::make_shared<HashGridEncoding>(config, in_dims); };
         });
 }
 

@@ -32,12 +32,14 @@ class IdentityEncoding : public Encoding {
 
 void register_identity_encoding(EncodingRegistry& r) {
   r.add("identity", "the input itself, optionally scaled and offset",
-        [](const Config& cfg, int in_dims) {
+        [](const Config& cfg, int in_dims) -> EncodingBuilder {
           const double scale = cfg.get<double>("scale", 1.0);
           const double offset = cfg.get<double>("offset", 0.0);
           if (!std::isfinite(scale)) cfg.fail("scale", format("must be finite, got {}", scale));
           if (!std::isfinite(offset)) cfg.fail("offset", format("must be finite, got {}", offset));
-          return std::make_shared<IdentityEncoding>(in_dims, scale, offset);
+          return [=]() -> EncodingPtr {
+            return std::make_shared<IdentityEncoding>(in_dims, scale, offset);
+          };
         });
 }
 

@@ -60,11 +60,13 @@ class OneBlobEncoding : public Encoding {
 
 void register_oneblob_encoding(EncodingRegistry& r) {
   r.add("oneblob", "NRC's one-blob: a quartic kernel's mass per bin of [0, 1]",
-        [](const Config& cfg, int in_dims) {
+        [](const Config& cfg, int in_dims) -> EncodingBuilder {
           const int n_bins = cfg.get<int>("n_bins", 16);
           if (n_bins < 2 || n_bins > 4096)
             cfg.fail("n_bins", format("must be in [2, 4096], got {}", n_bins));
-          return std::make_shared<OneBlobEncoding>(in_dims, n_bins);
+          return [=]() -> EncodingPtr {
+            return std::make_shared<OneBlobEncoding>(in_dims, n_bins);
+          };
         });
 }
 

@@ -48,7 +48,7 @@ class SphericalHarmonicsEncoding : public Encoding {
 
 void register_spherical_harmonics_encoding(EncodingRegistry& r) {
   r.add("spherical_harmonics", "real SH basis of a unit direction, degree^2 outputs",
-        [](const Config& cfg, int in_dims) {
+        [](const Config& cfg, int in_dims) -> EncodingBuilder {
           const int degree = cfg.get<int>("degree", 4);
           if (degree < 1 || degree > kMaxBands)
             cfg.fail("degree",
@@ -58,7 +58,9 @@ void register_spherical_harmonics_encoding(EncodingRegistry& r) {
             cfg.fail(
                 format("spherical_harmonics encodes 3D directions, but the input has {} dimensions",
                        in_dims));
-          return std::make_shared<SphericalHarmonicsEncoding>(degree);
+          return [=]() -> EncodingPtr {
+            return std::make_shared<SphericalHarmonicsEncoding>(degree);
+          };
         });
 }
 

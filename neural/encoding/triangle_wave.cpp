@@ -47,11 +47,13 @@ class TriangleWaveEncoding : public Encoding {
 
 void register_triangle_wave_encoding(EncodingRegistry& r) {
   r.add("triangle_wave", "NRC's triangle waves of period 2^(1-k)",
-        [](const Config& cfg, int in_dims) {
+        [](const Config& cfg, int in_dims) -> EncodingBuilder {
           const int n_frequencies = cfg.get<int>("n_frequencies", 12);
           if (n_frequencies < 1 || n_frequencies > 24)
             cfg.fail("n_frequencies", format("must be in [1, 24], got {}", n_frequencies));
-          return std::make_shared<TriangleWaveEncoding>(in_dims, n_frequencies);
+          return [=]() -> EncodingPtr {
+            return std::make_shared<TriangleWaveEncoding>(in_dims, n_frequencies);
+          };
         });
 }
 

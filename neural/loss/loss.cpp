@@ -5,18 +5,18 @@
 
 namespace nrlab::neural {
 
-const LossRegistry& losses() {
-  static const LossRegistry registry = [] {
-    LossRegistry r("loss");
-    register_l2_loss(r);
-    register_l1_loss(r);
-    register_huber_loss(r);
-    register_relative_l2_loss(r);
-    register_relative_l2_luminance_loss(r);
-    register_ssim_loss(r);
-    return r;
-  }();
+LossRegistry& losses() {
+  static LossRegistry registry("loss");
   return registry;
+}
+
+void register_builtin_losses(LossRegistry& r) {
+  register_l2_loss(r);
+  register_l1_loss(r);
+  register_huber_loss(r);
+  register_relative_l2_loss(r);
+  register_relative_l2_luminance_loss(r);
+  register_ssim_loss(r);
 }
 
 LossPtr create_loss(const Config& cfg) {

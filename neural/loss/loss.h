@@ -32,8 +32,10 @@ using LossPtr = std::shared_ptr<Loss>;
 /// Factories take the loss's config map (its `type` key already read).
 using LossRegistry = Registry<LossPtr(const Config& cfg)>;
 
-/// Every built-in loss, by `type` name (registered on first use).
-const LossRegistry& losses();
+/// Every loss, by `type` name; filled by the registration step (register_neural()).
+LossRegistry& losses();
+/// Adds every loss of neural/loss/ to `r`.
+void register_builtin_losses(LossRegistry& r);
 
 /// Builds the loss described by `cfg` (a map with `type` and that type's keys); ConfigError
 /// (file:line) for an unknown type or a bad value.
@@ -49,7 +51,7 @@ torch::Tensor eikonal_loss(const torch::Tensor& gradients);
 void check_loss_inputs(const torch::Tensor& prediction, const torch::Tensor& target,
                        std::string_view loss);
 
-// Registration, one function per file (called by losses() on first use).
+// Registration, one function per file (called by register_builtin_losses()).
 void register_l2_loss(LossRegistry& r);
 void register_l1_loss(LossRegistry& r);
 void register_huber_loss(LossRegistry& r);

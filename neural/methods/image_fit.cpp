@@ -17,6 +17,7 @@
 #include "core/image/error_map.h"
 #include "core/image/image_io.h"
 #include "core/image/metrics.h"
+#include "core/base/strings.h"
 #include "core/image/test_pattern.h"
 #include "neural/encoding/encoding.h"
 #include "neural/interop.h"
@@ -45,60 +46,100 @@ class FieldModel : public torch::nn::Module {
   std::shared_ptr<Mlp> m_mlp;
 };
 
-/// The image named by data.image: a file, or builtin:PATTERN generated at data.resolution.
-Image load_target(const Config& data, bool& ldr, std::string& description) {
-  const std::string spec = data.require<std::string>("image");
-  if (spec.rfind("builtin:", 0) == 0) {
-    auto res = data.get<std::array<int, 2>>("resolution", {1024, 1024});
-    if (res[0] < 1 || res[1] < 1 || res[0] > 16384 || res[1] > 16384)
-      data.fail("resolution", "must be two integers in [1, 16384]");
-    ldr = true;
-    description = format("{} {}x{}", spec, res[0], res[1]);
-    try {
-      return make_test_pattern(spec.substr(8), res[0], res[1]);
-    } catch (const InputError& e) {
-      data.fail("image", e.what());
+/// The `data` section: the image named by data.image (a file, or builtin:PATTERN generated at
+/// data.resolution), the space the network fits and how training samples it.
+struct ImageFitData {
+  std::string pattern;          ///< builtin:PATTERN: the pattern's name (else empty)
+  std::array<int, 2> resolution{1024, 1024};
+  std::filesystem::path file;   ///< the image file (when not a pattern)
+  bool fit_linear = false;      ///< fit_space: linear (else display)
+  bool bilinear = false;        ///< sampling: bilinear (else pixels)
+
+  /// Reads and checks the keys; a file must exist (it is read by load()).
+  static ImageFitData read(const Config& data) {
+    ImageFitData d;
+    const std::string spec = data.require<std::string>("image");
+    if (spec.rfind("builtin:", 0) == 0) {
+      d.pattern = spec.substr(8);
+      d.resolution = data.get<std::array<int, 2>>("resolution", d.resolution);
+      if (d.resolution[0] < 1 || d.resolution[1] < 1 || d.resolution[0] > 16384 ||
+          d.resolution[1] > 16384)
+        data.fail("resolution", "must be two integers in [1, 16384]");
+      const auto& names = test_pattern_names();
+      if (std::find(names.begin(), names.end(), d.pattern) == names.end())
+        data.fail("image", format("unknown test pattern '{}'{}; known: {}", d.pattern,
+                                  did_you_mean(d.pattern, names), join(names, ", ")));
+    } else {
+      d.file = data.require_path("image");
+      if (!fs::is_regular_file(d.file))
+        throw InputError(d.file.string(), "image file not found (data.image)");
     }
+    d.fit_linear = data.get_choice("fit_space", "display", {"display", "linear"}) == "linear";
+    d.bilinear = data.get_choice("sampling", "pixels", {"pixels", "bilinear"}) == "bilinear";
+    return d;
   }
-  const fs::path file = data.require_path("image");
-  ldr = is_ldr(image_format_for_path(file));
-  // LDR files are fitted as stored (display values); HDR files hold linear values.
-  ReadOptions ro;
-  ro.ldr_encoding = LdrEncoding::Raw;
-  Image img = read_image(file, ro);
-  if (!img.all_finite())
-    throw InputError(file.string(), "the image contains NaN or infinite values");
-  description = format("{} {}x{}", file.filename().string(), img.width(), img.height());
-  return img.with_channels(3);
-}
+
+  /// The image in the space the network fits, and a one-line description.
+  Image load(std::string& description) const {
+    bool ldr = true;
+    Image img;
+    if (!pattern.empty()) {
+      description = format("builtin:{} {}x{}", pattern, resolution[0], resolution[1]);
+      img = make_test_pattern(pattern, resolution[0], resolution[1]);
+    } else {
+      ldr = is_ldr(image_format_for_path(file));
+      // LDR files are fitted as stored (display values); HDR files hold linear values.
+      ReadOptions ro;
+      ro.ldr_encoding = LdrEncoding::Raw;
+      img = read_image(file, ro);
+      if (!img.all_finite())
+        throw InputError(file.string(), "the image contains NaN or infinite values");
+      description = format("{} {}x{}", file.filename().string(), img.width(), img.height());
+      img = img.with_channels(3);
+    }
+    for (float& v : img.values()) {
+      if (fit_linear && ldr) v = srgb_to_linear(v);
+      else if (!fit_linear && !ldr) v = linear_to_srgb(std::clamp(v, 0.f, 1.f));
+    }
+    return img;
+  }
+};
+
+/// image_fit's config, read and validated (nothing loaded or built).
+struct ImageFitOptions final : MethodOptions {
+  ImageFitData data;
+  int64_t batch = 1 << 16;
+  EncodingBuilder encoding;
+  MlpConfig network;
+  LossPtr loss;
+  int64_t eval_chunk = 1 << 16;
+
+  explicit ImageFitOptions(const Config& cfg) {
+    data = ImageFitData::read(cfg.child("data"));
+    Config train = cfg.child("train");
+    batch = train.get<int64_t>("batch_size", batch);
+    if (batch < 1 || batch > (1 << 24)) train.fail("batch_size", "must be in [1, 2^24]");
+    Config model = cfg.child("model");
+    encoding = read_encoding(model.child("encoding").as_root("encoding"), 2);
+    network = read_mlp(model.child("network").as_root("network"));
+    loss = create_loss(cfg.child("loss").as_root("loss"));
+    Config eval = cfg.child("eval");
+    eval_chunk = eval.get<int64_t>("chunk", eval_chunk);
+    if (eval_chunk < 1) eval.fail("chunk", "must be >= 1");
+  }
+  std::vector<ParamGroupInfo> parameter_groups() const override { return kGridAndNetworkGroups; }
+  std::unique_ptr<Method> build() const override;
+};
 
 class ImageFit final : public Method {
  public:
-  explicit ImageFit(const Config& cfg) {
-    Config data = cfg.child("data");
-    bool ldr = true;
-    Image img = load_target(data, ldr, m_description);
-    const std::string space = data.get_choice("fit_space", "display", {"display", "linear"});
-    m_fit_linear = space == "linear";
-    // Convert to the space the network fits.
-    for (float& v : img.values()) {
-      if (m_fit_linear && ldr) v = srgb_to_linear(v);
-      else if (!m_fit_linear && !ldr) v = linear_to_srgb(std::clamp(v, 0.f, 1.f));
-    }
-    m_target = std::move(img);
-    m_bilinear = data.get_choice("sampling", "pixels", {"pixels", "bilinear"}) == "bilinear";
-
-    m_batch = cfg.child("train").get<int64_t>("batch_size", 1 << 16);
-    if (m_batch < 1 || m_batch > (1 << 24))
-      cfg.child("train").fail("batch_size", "must be in [1, 2^24]");
-    Config model = cfg.child("model");
-    EncodingPtr enc = create_encoding(model.child("encoding").as_root("encoding"), 2);
-    auto mlp = create_mlp(model.child("network").as_root("network"), enc->out_dim(), 3);
+  explicit ImageFit(const ImageFitOptions& o)
+      : m_fit_linear(o.data.fit_linear), m_bilinear(o.data.bilinear), m_batch(o.batch),
+        m_eval_chunk(o.eval_chunk), m_loss(o.loss) {
+    m_target = o.data.load(m_description);
+    EncodingPtr enc = o.encoding();
+    auto mlp = std::make_shared<Mlp>(enc->out_dim(), 3, o.network);
     m_model = std::make_shared<FieldModel>(std::move(enc), std::move(mlp));
-    m_loss = create_loss(cfg.child("loss").as_root("loss"));
-    Config eval = cfg.child("eval");
-    m_eval_chunk = eval.get<int64_t>("chunk", 1 << 16);
-    if (m_eval_chunk < 1) eval.fail("chunk", "must be >= 1");
   }
 
   std::string to_string() const override {
@@ -229,11 +270,17 @@ class ImageFit final : public Method {
   std::shared_ptr<Loss> m_loss;
 };
 
+std::unique_ptr<Method> ImageFitOptions::build() const {
+  return std::make_unique<ImageFit>(*this);
+}
+
 }  // namespace
 
 void register_image_fit_method(MethodRegistry& r) {
   r.add("image_fit", "fit an image with an encoding (hash grid) and an MLP",
-        [](const Config& cfg) -> std::unique_ptr<Method> { return std::make_unique<ImageFit>(cfg); });
+        [](const Config& cfg) -> std::unique_ptr<MethodOptions> {
+          return std::make_unique<ImageFitOptions>(cfg);
+        });
 }
 
 }  // namespace nrlab::neural

@@ -19,11 +19,12 @@
 #include "core/image/error_map.h"
 #include "core/image/image_io.h"
 #include "core/image/metrics.h"
-#include "datasets/formats/blender_dataset.h"
-#include "datasets/generate/dataset_job.h"
+#include "datasets/eval/view_evaluation.h"
+#include "datasets/multiview/multiview.h"
 #include "neural/encoding/encoding.h"
 #include "neural/interop.h"
 #include "neural/loss/loss.h"
+#include "neural/nerf/nerf_model.h"
 #include "neural/nerf/occupancy_grid.h"
 #include "neural/network/activation.h"
 #include "neural/network/mlp.h"
@@ -36,129 +37,114 @@ namespace {
 
 namespace fs = std::filesystem;
 using datasets::DatasetFrame;
+using datasets::frame_ray;
 using datasets::MultiViewSplit;
 
-/// Density and colour fields: positions in [0, 1]^3 (the scene box), unit directions.
-class NerfModel : public torch::nn::Module {
- public:
-  NerfModel(EncodingPtr position, std::shared_ptr<Mlp> density, EncodingPtr direction,
-            std::shared_ptr<Mlp> color)
-      : m_position(register_module("position_encoding", std::move(position))),
-        m_density(register_module("density_network", std::move(density))),
-        m_direction(register_module("direction_encoding", std::move(direction))),
-        m_color(register_module("color_network", std::move(color))) {}
+/// nerf's config, read and validated: nothing is loaded, rendered or built.
+struct NerfOptions final : MethodOptions {
+  datasets::MultiViewSource data;
+  bool random_background = true;
+  Bounds3f box;
+  int64_t batch = 4096;               ///< rays of the first batch
+  int64_t sample_budget = 1 << 18;    ///< live samples per batch
+  int64_t max_rays = 1 << 16;
+  EncodingBuilder position_encoding, direction_encoding;
+  int direction_dims = 0;             ///< direction_encoding's out_dim
+  MlpConfig density_network, color_network;
+  LossPtr loss;
+  OccupancyGridOptions grid;
+  int update_every = 16;
+  MarchOptions march;
+  CompositeOptions composite;
+  int eval_views = 0;
+  int64_t eval_chunk = 1 << 14;
 
-  /// sigma [N] after the truncated exponential, and the geometry features [N, F].
-  std::pair<torch::Tensor, torch::Tensor> density(const torch::Tensor& x) {
-    torch::Tensor h = m_density->forward(m_position->forward(x));
-    return {ActivationFn{Activation::TruncExp}(h.select(1, 0)), h};
-  }
-  torch::Tensor color(const torch::Tensor& geometry, const torch::Tensor& dirs) {
-    // Directions from [-1, 1] to the encoding's [0, 1] domain.
-    torch::Tensor d = m_direction->forward((dirs + 1) * 0.5);
-    return torch::sigmoid(m_color->forward(torch::cat({geometry, d}, 1)));
-  }
-  Encoding& position_encoding() { return *m_position; }
-  std::string to_string() const {
-    return format("{}, density {}, direction {}, color {}", m_position->to_string(),
-                  m_density->to_string(), m_direction->to_string(), m_color->to_string());
-  }
-
- private:
-  EncodingPtr m_position;
-  std::shared_ptr<Mlp> m_density;
-  EncodingPtr m_direction;
-  std::shared_ptr<Mlp> m_color;
-};
-
-class Nerf final : public Method {
- public:
-  explicit Nerf(const Config& cfg) {
-    Config data = cfg.child("data");
-    datasets::LoadOptions lo;
-    auto bg = data.get<std::array<float, 3>>("background", {1.f, 1.f, 1.f});
-    lo.background = Vec3f(bg[0], bg[1], bg[2]);
-    m_random_background = data.get<bool>("random_background", true);
+  explicit NerfOptions(const Config& cfg) {
     // data.path: a dataset folder; data.dataset: a dataset config, rendered (or found in the
-    // cache) first. An empty data.dataset (a command-line override) means none.
-    fs::path root;
-    const bool has_dataset = !data.get<std::string>("dataset", "").empty();
-    if (data.has("path")) {
-      if (has_dataset) data.fail("path", "give data.path or data.dataset, not both (data.dataset=\"\" clears it)");
-      root = data.require_path("path");
-    } else if (has_dataset) {
-      const fs::path dataset_config = data.require_path("dataset");
-      Config dcfg = Config::load(dataset_config, "render");
-      root = datasets::run_dataset_job(dcfg, {}, dataset_config.stem().string()).dir;
-    } else {
-      data.fail("path", "a NeRF needs data.path (a Blender/instant-ngp folder) or data.dataset");
-    }
+    // cache) by prepare_data(). The evaluated split is part of the data.
     const std::string eval_split = cfg.child("eval").get_choice("split", "test", {"test", "val", "train"});
-    m_train = datasets::load_blender_split(root, "train", lo);
-    m_test = datasets::load_blender_split(root, eval_split, lo);
-    m_description = format("{} ({} train / {} {} views, {}x{})", root.filename().string(),
-                           m_train.frames.size(), m_test.frames.size(), eval_split,
-                           m_train.frames[0].intrinsics.width, m_train.frames[0].intrinsics.height);
-    auto box = data.get<std::array<float, 6>>("box", {-1.5f, -1.5f, -1.5f, 1.5f, 1.5f, 1.5f});
-    m_box = Bounds3f(Vec3f(box[0], box[1], box[2]), Vec3f(box[3], box[4], box[5]));
-    if (!(min_component(m_box.max - m_box.min) > 0)) data.fail("box", "needs min < max on every axis");
+    Config data_cfg = cfg.child("data");
+    random_background = data_cfg.get<bool>("random_background", true);
+    data = datasets::MultiViewSource::read(data_cfg, eval_split);
+    auto b = data_cfg.get<std::array<float, 6>>("box", {-1.5f, -1.5f, -1.5f, 1.5f, 1.5f, 1.5f});
+    box = Bounds3f(Vec3f(b[0], b[1], b[2]), Vec3f(b[3], b[4], b[5]));
+    if (!(min_component(box.max - box.min) > 0)) data_cfg.fail("box", "needs min < max on every axis");
 
     Config train = cfg.child("train");
-    m_batch = train.get<int64_t>("batch_size", 4096);
-    if (m_batch < 1 || m_batch > (1 << 20)) train.fail("batch_size", "rays per batch, in [1, 2^20]");
+    batch = train.get<int64_t>("batch_size", batch);
+    if (batch < 1 || batch > (1 << 20)) train.fail("batch_size", "rays per batch, in [1, 2^20]");
     // instant-ngp's fixed budget of samples per batch: the number of rays adapts to how many
     // samples a ray takes (many while the occupancy grid is young, few once it has culled).
-    m_sample_budget = train.get<int64_t>("samples_per_batch", 1 << 18);
-    if (m_sample_budget < 1) train.fail("samples_per_batch", "must be >= 1");
-    m_max_rays = train.get<int64_t>("max_batch_rays", 1 << 16);
-    if (m_max_rays < m_batch) train.fail("max_batch_rays", "must be >= train.batch_size");
-    m_rays = m_batch;
+    sample_budget = train.get<int64_t>("samples_per_batch", sample_budget);
+    if (sample_budget < 1) train.fail("samples_per_batch", "must be >= 1");
+    max_rays = train.get<int64_t>("max_batch_rays", max_rays);
+    if (max_rays < batch) train.fail("max_batch_rays", "must be >= train.batch_size");
 
     Config model = cfg.child("model");
-    EncodingPtr pos = create_encoding(model.child("encoding").as_root("encoding"), 3);
-    auto density = create_mlp(model.child("density_network").as_root("network"), pos->out_dim(), 16);
-    EncodingPtr dir = create_encoding(model.child("direction_encoding").as_root("encoding"), 3);
-    auto color = create_mlp(model.child("color_network").as_root("network"), 16 + dir->out_dim(), 3);
-    m_model = std::make_shared<NerfModel>(std::move(pos), std::move(density), std::move(dir), std::move(color));
-    m_loss = create_loss(cfg.child("loss").as_root("loss"));
+    position_encoding = read_encoding(model.child("encoding").as_root("encoding"), 3);
+    density_network = read_mlp(model.child("density_network").as_root("network"));
+    direction_encoding = read_encoding(model.child("direction_encoding").as_root("encoding"), 3);
+    color_network = read_mlp(model.child("color_network").as_root("network"));
+    loss = create_loss(cfg.child("loss").as_root("loss"));
 
     Config occ = cfg.child("occupancy");
-    Config march = cfg.child("march");
-    m_march.steps_per_diagonal = march.get<int>("steps_per_diagonal", 1024);
-    m_march.max_samples_per_ray = march.get<int>("max_samples_per_ray", 1024);
-    if (m_march.steps_per_diagonal < 1) march.fail("steps_per_diagonal", "must be >= 1");
-    if (m_march.max_samples_per_ray < 1) march.fail("max_samples_per_ray", "must be >= 1");
-    m_composite.min_transmittance = march.get<double>("min_transmittance", 1e-4);
-    if (!(m_composite.min_transmittance >= 0 && m_composite.min_transmittance < 1))
-      march.fail("min_transmittance", "must be in [0, 1)");
-    OccupancyGridOptions go;
-    go.box = m_box;
-    go.resolution = occ.get<int>("resolution", 128);
-    go.decay = occ.get<float>("decay", 0.95f);
-    go.warmup_updates = occ.get<int>("warmup_updates", 16);
-    go.dilate = occ.get<bool>("dilate", true);
+    Config march_cfg = cfg.child("march");
+    march.steps_per_diagonal = march_cfg.get<int>("steps_per_diagonal", 1024);
+    march.max_samples_per_ray = march_cfg.get<int>("max_samples_per_ray", 1024);
+    if (march.steps_per_diagonal < 1) march_cfg.fail("steps_per_diagonal", "must be >= 1");
+    if (march.max_samples_per_ray < 1) march_cfg.fail("max_samples_per_ray", "must be >= 1");
+    composite.min_transmittance = march_cfg.get<double>("min_transmittance", 1e-4);
+    if (!(composite.min_transmittance >= 0 && composite.min_transmittance < 1))
+      march_cfg.fail("min_transmittance", "must be in [0, 1)");
+    grid.box = box;
+    grid.resolution = occ.get<int>("resolution", 128);
+    grid.decay = occ.get<float>("decay", 0.95f);
+    grid.warmup_updates = occ.get<int>("warmup_updates", 16);
+    grid.dilate = occ.get<bool>("dilate", true);
     // A cell is empty when a step through it would absorb less than this fraction of light.
     const float min_optical = occ.get<float>("min_optical_thickness", 0.01f);
-    const float step = length(m_box.diagonal()) / static_cast<float>(m_march.steps_per_diagonal);
-    go.threshold = min_optical / step;
-    m_update_every = occ.get<int>("update_every", 16);
-    if (m_update_every < 1) occ.fail("update_every", "must be >= 1");
+    const float step = length(box.diagonal()) / static_cast<float>(march.steps_per_diagonal);
+    grid.threshold = min_optical / step;
+    update_every = occ.get<int>("update_every", 16);
+    if (update_every < 1) occ.fail("update_every", "must be >= 1");
     try {
-      m_grid = std::make_unique<OccupancyGrid>(go);
+      grid.validate();
     } catch (const Error& e) {
       occ.fail(e.what());
     }
     Config eval = cfg.child("eval");
-    m_eval_views = eval.get<int>("max_views", 0);
-    if (m_eval_views < 0) eval.fail("max_views", "must be >= 0 (0 = every view)");
-    m_eval_chunk = eval.get<int64_t>("chunk", 1 << 14);
-    if (m_eval_chunk < 1) eval.fail("chunk", "must be >= 1");
+    eval_views = eval.get<int>("max_views", 0);
+    if (eval_views < 0) eval.fail("max_views", "must be >= 0 (0 = every view)");
+    eval_chunk = eval.get<int64_t>("chunk", eval_chunk);
+    if (eval_chunk < 1) eval.fail("chunk", "must be >= 1");
+  }
+
+  std::vector<ParamGroupInfo> parameter_groups() const override { return kGridAndNetworkGroups; }
+  void prepare_data() const override { data.prepare(); }
+  std::unique_ptr<Method> build() const override;
+};
+
+class Nerf final : public Method {
+ public:
+  explicit Nerf(const NerfOptions& o)
+      : m_box(o.box), m_random_background(o.random_background), m_batch(o.batch), m_rays(o.batch),
+        m_sample_budget(o.sample_budget), m_max_rays(o.max_rays), m_loss(o.loss), m_march(o.march),
+        m_composite(o.composite), m_update_every(o.update_every), m_eval_views(o.eval_views),
+        m_eval_chunk(o.eval_chunk) {
+    m_data = o.data.load();
+    EncodingPtr pos = o.position_encoding();
+    constexpr int kFeatures = NerfModel::kGeometryFeatures;
+    auto density = std::make_shared<Mlp>(pos->out_dim(), kFeatures, o.density_network);
+    EncodingPtr dir = o.direction_encoding();
+    auto color = std::make_shared<Mlp>(kFeatures + dir->out_dim(), 3, o.color_network);
+    m_model = std::make_shared<NerfModel>(std::move(pos), std::move(density), std::move(dir), std::move(color));
+    m_grid = std::make_unique<OccupancyGrid>(o.grid);
   }
 
   std::string to_string() const override {
     int64_t n = 0;
     for (const auto& p : m_model->parameters()) n += p.numel();
-    return format("nerf({}, {}, {} parameters, occupancy {}^3, loss {})", m_description,
+    return format("nerf({}, {}, {} parameters, occupancy {}^3, loss {})", m_data.description(),
                   m_model->to_string(), n, m_grid->options().resolution, m_loss->to_string());
   }
   torch::nn::Module& model() override { return *m_model; }
@@ -174,12 +160,13 @@ class Nerf final : public Method {
     torch::Tensor target = torch::empty({n_rays, 3}), background = torch::empty({n_rays, 3});
     float* tp = target.data_ptr<float>();
     float* bp = background.data_ptr<float>();
-    const Vec3f white = m_train.background;
+    const MultiViewSplit& train = m_data.train;
+    const Vec3f white = train.background;
     for (int64_t r = 0; r < n_rays; ++r) {
-      const DatasetFrame& f = m_train.frames[rng.uniform_u32(static_cast<uint32_t>(m_train.frames.size()))];
+      const DatasetFrame& f = train.frames[rng.uniform_u32(static_cast<uint32_t>(train.frames.size()))];
       const int px = static_cast<int>(rng.uniform_u32(static_cast<uint32_t>(f.intrinsics.width)));
       const int py = static_cast<int>(rng.uniform_u32(static_cast<uint32_t>(f.intrinsics.height)));
-      ray_through(f, px + rng.next_float(), py + rng.next_float(), &origins[3 * r], &dirs[3 * r]);
+      store_ray(frame_ray(f, px + rng.next_float(), py + rng.next_float()), &origins[3 * r], &dirs[3 * r]);
       // The pixel over this ray's background: the stored image is over `white`; recover the
       // premultiplied colour and put another background behind it.
       const float a = f.alpha.empty() ? 1.f : f.alpha.at(px, py, 0);
@@ -239,66 +226,10 @@ class Nerf final : public Method {
     // checkpointed) rebuilds it from the model's own density (the first update looks at every
     // cell) instead of marching through an all-occupied grid.
     if (m_grid->updates() == 0) update_grid(0);
-    const size_t views = m_eval_views > 0 ? std::min<size_t>(m_test.frames.size(), static_cast<size_t>(m_eval_views))
-                                          : m_test.frames.size();
-    double psnr_sum = 0, ssim_sum = 0, render_seconds = 0;
-    EvalOutput out;
-    Json per_view = Json::array();
-    if (!out_dir.empty()) fs::create_directories(out_dir / "views");
-    for (size_t v = 0; v < views; ++v) {
-      const DatasetFrame& f = m_test.frames[v];
-      Stopwatch render_time;
-      const RenderedView r = render_view(f);
-      const double seconds = render_time.seconds();
-      render_seconds += seconds;
-      // The protocol: sRGB display values in [0, 1] over the dataset's background.
-      const double p = psnr(r.color, f.rgb, 1.0);
-      const double q = f.rgb.width() >= 11 && f.rgb.height() >= 11 ? ssim(r.color, f.rgb) : 0.0;
-      psnr_sum += p;
-      ssim_sum += q;
-      const std::string name = f.image_path.stem().string();
-      Json line = Json::object();
-      line.set("view", static_cast<int64_t>(v));
-      line.set("image", f.image_path.filename().string());
-      line.set("psnr", p);
-      line.set("ssim", q);
-      line.set("seconds", seconds);
-      per_view.push_back(line);
-      if (out_dir.empty()) continue;
-      // Every view: the prediction, its error map, its depth (linear EXR, and a picture).
-      WriteOptions raw;
-      raw.ldr_encoding = LdrEncoding::Raw;
-      const fs::path dir = out_dir / "views";
-      const Image error = nrlab::error_map(r.color, f.rgb).image;
-      write_image(dir / (name + ".png"), r.color, raw);
-      write_image(dir / (name + "_error.png"), error);
-      write_image(dir / (name + "_depth.exr"), r.depth);
-      write_image(dir / (name + "_depth.png"), depth_picture(r.depth, r.opacity));
-      if (v == 0) {
-        write_image(out_dir / "reconstruction.png", r.color, raw);
-        write_image(out_dir / "reference.png", f.rgb, raw);
-        write_image(out_dir / "error_map.png", error);
-        write_image(out_dir / "depth.exr", r.depth);
-        out.files = {{"reconstruction", "reconstruction.png"}, {"reference", "reference.png"},
-                     {"error_map", "error_map.png"}, {"depth", "depth.exr"}};
-      }
-    }
-    if (!out_dir.empty()) {
-      Json views_json = Json::object();
-      views_json.set("split", m_test.split);
-      Json bg = Json::array();
-      for (int c = 0; c < 3; ++c) bg.push_back(static_cast<double>(m_test.background[c]));
-      views_json.set("background", bg);
-      views_json.set("views", per_view);
-      write_file_atomic(out_dir / "views" / "views.json", views_json.dump(2) + "\n");
-      out.files.emplace_back("views", "views/views.json");
-    }
-    const double n = static_cast<double>(views);
-    out.metrics.emplace_back("psnr", psnr_sum / n);
-    out.metrics.emplace_back("ssim", ssim_sum / n);
-    out.metrics.emplace_back("views", n);
-    out.metrics.emplace_back("seconds_per_view", render_seconds / n);
-    return out;
+    // The protocol (docs/evaluation.md) is datasets::evaluate_views(); NeRF renders.
+    datasets::ViewEvaluation e = datasets::evaluate_views(
+        m_data.eval, m_eval_views, [&](const DatasetFrame& f) { return render_view(f); }, out_dir);
+    return {std::move(e.metrics), std::move(e.files)};
   }
 
   std::vector<std::pair<std::string, torch::Tensor>> checkpoint_state() override {
@@ -324,38 +255,27 @@ class Nerf final : public Method {
   }
 
  private:
-  /// The ray through image position (x, y) (pixels from the top-left corner) of a frame.
-  static void ray_through(const DatasetFrame& f, float x, float y, float* o, float* d) {
-    const auto& k = f.intrinsics;
-    // OpenGL camera: x right, y up, looking down -z; image rows go down.
-    const Vec3f dc(static_cast<float>((x - k.cx) / k.fx), static_cast<float>(-(y - k.cy) / k.fy), -1.f);
-    const Vec3f dw = normalize(f.world_from_camera.vector(dc));
-    const Vec3f ow = f.world_from_camera.point(Vec3f(0.f));
+  static void store_ray(const Ray& ray, float* o, float* d) {
     for (int a = 0; a < 3; ++a) {
-      o[a] = ow[a];
-      d[a] = dw[a];
+      o[a] = ray.o[a];
+      d[a] = ray.d[a];
     }
   }
 
-  struct RenderedView {
-    Image color;    ///< sRGB display values over the background, clamped to [0, 1]
-    Image depth;    ///< distance along the ray to the expected surface (0 where nothing is hit)
-    Image opacity;  ///< accumulated opacity
-  };
-
   /// Renders a whole view through pixel centres, m_eval_chunk rays at a time.
-  RenderedView render_view(const DatasetFrame& f) {
+  datasets::RenderedView render_view(const DatasetFrame& f) {
     const int w = f.intrinsics.width, h = f.intrinsics.height;
-    RenderedView out{Image(w, h, 3), Image(w, h, 1), Image(w, h, 1)};
+    datasets::RenderedView out{Image(w, h, 3), Image(w, h, 1), Image(w, h, 1)};
     const int64_t n = static_cast<int64_t>(w) * h;
-    const torch::Tensor bg = torch::tensor({m_test.background.x, m_test.background.y, m_test.background.z});
+    const Vec3f background = m_data.eval.background;
+    const torch::Tensor bg = torch::tensor({background.x, background.y, background.z});
     for (int64_t start = 0; start < n; start += m_eval_chunk) {
       const int64_t count = std::min(m_eval_chunk, n - start);
       std::vector<float> origins(3 * count), dirs(3 * count);
       for (int64_t i = 0; i < count; ++i) {
         const int64_t p = start + i;
-        ray_through(f, static_cast<float>(p % w) + 0.5f, static_cast<float>(p / w) + 0.5f,
-                    &origins[3 * i], &dirs[3 * i]);
+        store_ray(frame_ray(f, static_cast<float>(p % w) + 0.5f, static_cast<float>(p / w) + 0.5f),
+                  &origins[3 * i], &dirs[3 * i]);
       }
       CompositeResult r;
       torch::Tensor color = render_rays(origins, dirs, bg, m_composite, nullptr, &r).clamp(0, 1).contiguous();
@@ -366,25 +286,6 @@ class Nerf final : public Method {
       std::memcpy(out.opacity.data() + start, a.data_ptr<float>(), static_cast<size_t>(count) * sizeof(float));
     }
     return out;
-  }
-
-  /// Depth as a picture: magma from the nearest (bright) to the farthest (dark) surface seen,
-  /// faded by the opacity (empty pixels black).
-  static Image depth_picture(const Image& depth, const Image& opacity) {
-    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-    for (size_t i = 0; i < depth.pixel_count(); ++i)
-      if (opacity.data()[i] > 0.5f) {
-        lo = std::min(lo, depth.data()[i]);
-        hi = std::max(hi, depth.data()[i]);
-      }
-    Image pic(depth.width(), depth.height(), 3);
-    for (size_t i = 0; i < depth.pixel_count(); ++i) {
-      const float t = hi > lo ? (depth.data()[i] - lo) / (hi - lo) : 0.f;
-      const Rgb c = color_map_linear(ColorMap::Magma, 1.f - t);
-      const float a = std::clamp(opacity.data()[i], 0.f, 1.f);
-      for (int ch = 0; ch < 3; ++ch) pic.data()[3 * i + ch] = c[ch] * a;
-    }
-    return pic;
   }
 
   /// What one render_rays() call did.
@@ -444,7 +345,7 @@ class Nerf final : public Method {
 
     // 1. Densities (and, when evaluating, the geometry features) everywhere, no gradient.
     torch::Tensor sigma_all = torch::empty({n}), geometry_all;
-    if (!training) geometry_all = torch::empty({n, 16});
+    if (!training) geometry_all = torch::empty({n, NerfModel::kGeometryFeatures});
     torch::Tensor used;
     {
       torch::NoGradGuard no_grad;
@@ -509,8 +410,7 @@ class Nerf final : public Method {
     return r.color;
   }
 
-  MultiViewSplit m_train, m_test;
-  std::string m_description;
+  datasets::MultiViewData m_data;
   Bounds3f m_box;
   bool m_random_background = true;
   int64_t m_batch = 4096;        ///< rays of the first batch
@@ -527,11 +427,17 @@ class Nerf final : public Method {
   int64_t m_eval_chunk = 1 << 14;
 };
 
+std::unique_ptr<Method> NerfOptions::build() const {
+  return std::make_unique<Nerf>(*this);
+}
+
 }  // namespace
 
 void register_nerf_method(MethodRegistry& r) {
   r.add("nerf", "instant-ngp-style NeRF (hash grid, occupancy grid, fused volume rendering)",
-        [](const Config& cfg) -> std::unique_ptr<Method> { return std::make_unique<Nerf>(cfg); });
+        [](const Config& cfg) -> std::unique_ptr<MethodOptions> {
+          return std::make_unique<NerfOptions>(cfg);
+        });
 }
 
 }  // namespace nrlab::neural

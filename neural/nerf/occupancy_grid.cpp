@@ -10,12 +10,16 @@
 
 namespace nrlab::neural {
 
-OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& o) : m_options(o) {
-  if (o.resolution < 1 || o.resolution > 1024)
-    throw Error(format("occupancy grid: resolution {} must be in [1, 1024]", o.resolution));
-  if (o.box.empty() || !(min_component(o.box.diagonal()) > 0))
+void OccupancyGridOptions::validate() const {
+  if (resolution < 1 || resolution > 1024)
+    throw Error(format("occupancy grid: resolution {} must be in [1, 1024]", resolution));
+  if (box.empty() || !(min_component(box.diagonal()) > 0))
     throw Error("occupancy grid: the box must have a positive size on every axis");
-  if (!(o.decay >= 0 && o.decay <= 1)) throw Error("occupancy grid: decay must be in [0, 1]");
+  if (!(decay >= 0 && decay <= 1)) throw Error("occupancy grid: decay must be in [0, 1]");
+}
+
+OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& o) : m_options(o) {
+  o.validate();
   m_res = static_cast<size_t>(o.resolution);
   m_cell = o.box.diagonal() / static_cast<float>(o.resolution);
   m_density.assign(m_res * m_res * m_res, 0.f);

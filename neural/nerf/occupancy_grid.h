@@ -28,6 +28,9 @@ struct OccupancyGridOptions {
   float threshold = 0.01f;
   int warmup_updates = 16;      ///< updates that evaluate every cell
   bool dilate = true;           ///< also mark the 26 neighbours of occupied cells
+
+  /// Throws Error naming the bad value (what the grid's constructor checks).
+  void validate() const;
 };
 
 /// Evaluates the density at `n` points (xyz interleaved) into `sigma`.

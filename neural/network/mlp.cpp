@@ -84,12 +84,16 @@ std::string Mlp::to_string() const {
                 n_params());
 }
 
+MlpConfig read_mlp(const Config& cfg) {
+  cfg.get_choice("type", "mlp", {"mlp"});
+  return MlpConfig::from_config(cfg);
+}
+
 std::shared_ptr<Mlp> create_mlp(const Config& cfg, int in_dims, int out_dims) {
   if (in_dims < 1 || out_dims < 1)
     cfg.fail(
         format("an MLP needs at least one input and one output, got {} -> {}", in_dims, out_dims));
-  cfg.get_choice("type", "mlp", {"mlp"});
-  return std::make_shared<Mlp>(in_dims, out_dims, MlpConfig::from_config(cfg));
+  return std::make_shared<Mlp>(in_dims, out_dims, read_mlp(cfg));
 }
 
 }  // namespace nrlab::neural

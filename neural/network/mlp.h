@@ -57,8 +57,10 @@ class Mlp : public torch::nn::Module {
   torch::nn::ModuleList m_layers;
 };
 
-/// An MLP from its config map (`type: mlp` may be given; it is the only network type so far)
-/// for `in_dims` inputs and `out_dims` outputs.
+/// Reads an MLP's config map (`type: mlp` may be given; it is the only network type so far);
+/// the Mlp is built from it once its input size is known.
+MlpConfig read_mlp(const Config& cfg);
+/// read_mlp(), then an MLP for `in_dims` inputs and `out_dims` outputs.
 std::shared_ptr<Mlp> create_mlp(const Config& cfg, int in_dims, int out_dims);
 
 }  // namespace nrlab::neural

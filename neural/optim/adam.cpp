@@ -115,7 +115,7 @@ class Sgd final : public Optimizer {
 
 void register_adam_optimizer(OptimizerRegistry& r) {
   r.add("adam", "Adam with per-group learning rates, L2 and row-lazy grid updates",
-        [](const Config& cfg, std::vector<ParamGroup> groups) -> std::unique_ptr<Optimizer> {
+        [](const Config& cfg, const std::vector<ParamGroupInfo>& groups) -> OptimizerBuilder {
           AdamSettings a;
           auto betas = cfg.get<std::array<double, 2>>("betas", {0.9, 0.99});
           a.beta1 = betas[0];
@@ -124,18 +124,22 @@ void register_adam_optimizer(OptimizerRegistry& r) {
             cfg.fail("betas", "both betas must be in [0, 1)");
           a.epsilon = cfg.get<double>("epsilon", 1e-15);
           if (!(a.epsilon >= 0)) cfg.fail("epsilon", "must be >= 0");
-          auto settings = read_group_settings(cfg, groups);
-          return std::make_unique<Adam>(std::move(groups), std::move(settings), a);
+          const auto settings = read_group_settings(cfg, groups);
+          return [a, settings](std::vector<ParamGroup> params) -> std::unique_ptr<Optimizer> {
+            return std::make_unique<Adam>(std::move(params), settings, a);
+          };
         });
 }
 
 void register_sgd_optimizer(OptimizerRegistry& r) {
   r.add("sgd", "stochastic gradient descent with momentum",
-        [](const Config& cfg, std::vector<ParamGroup> groups) -> std::unique_ptr<Optimizer> {
+        [](const Config& cfg, const std::vector<ParamGroupInfo>& groups) -> OptimizerBuilder {
           double momentum = cfg.get<double>("momentum", 0.0);
           if (!(momentum >= 0 && momentum < 1)) cfg.fail("momentum", "must be in [0, 1)");
-          auto settings = read_group_settings(cfg, groups);
-          return std::make_unique<Sgd>(std::move(groups), std::move(settings), momentum);
+          const auto settings = read_group_settings(cfg, groups);
+          return [momentum, settings](std::vector<ParamGroup> params) -> std::unique_ptr<Optimizer> {
+            return std::make_unique<Sgd>(std::move(params), settings, momentum);
+          };
         });
 }
 

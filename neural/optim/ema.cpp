@@ -1,6 +1,7 @@
 #include "neural/optim/ema.h"
 
 #include "core/base/check.h"
+#include "neural/optim/optimizer.h"
 
 namespace nrlab::neural {
 
@@ -17,6 +18,17 @@ void Ema::update() {
   torch::NoGradGuard no_grad;
   for (size_t i = 0; i < m_params.size(); ++i)
     m_shadow[i].mul_(m_decay).add_(m_params[i].detach(), 1.0 - m_decay);
+}
+
+void Ema::remap_rows(const torch::Tensor& param, const std::vector<int64_t>& source) {
+  if (!enabled()) return;
+  torch::NoGradGuard no_grad;
+  for (size_t i = 0; i < m_params.size(); ++i) {
+    if (!m_params[i].is_same(param)) continue;
+    torch::Tensor shadow = param.detach().clone();
+    copy_kept_rows(shadow, m_shadow[i], source);
+    m_shadow[i] = shadow;
+  }
 }
 
 void Ema::swap() {

@@ -20,6 +20,11 @@ class Ema {
   void update();
   /// Swaps parameters and shadows (call twice to restore). Used around evaluation.
   void swap();
+  /// Follows a parameter whose rows changed (it is resized already): kept rows keep their
+  /// averages (`source[i]` >= 0: old row), new rows (-1) start at the parameter's value.
+  void remap_rows(const torch::Tensor& param, const std::vector<int64_t>& source);
+  /// The parameters averaged (the same tensors the model trains).
+  const std::vector<torch::Tensor>& params() const { return m_params; }
   /// The shadows, for checkpoints.
   const std::vector<torch::Tensor>& shadows() const { return m_shadow; }
   std::vector<torch::Tensor>& shadows() { return m_shadow; }

@@ -59,16 +59,50 @@ void Optimizer::load_state(const std::vector<std::pair<std::string, torch::Tenso
       for (size_t i = 0; i < per_group[g].size(); ++i) {
         std::string key = format("{}.{}.{}", name, m_groups[g].name, i);
         const torch::Tensor& t = find(key);
-        if (t.sizes() != per_group[g][i].sizes())
+        const torch::Tensor& p = m_groups[g].params[i];
+        if (t.sizes() != p.sizes())
           throw InputError(source, format("optimizer state '{}' has shape {}, expected {}", key,
-                                          t.sizes(), per_group[g][i].sizes()));
+                                          t.sizes(), p.sizes()));
         torch::NoGradGuard no_grad;
+        if (per_group[g][i].sizes() != p.sizes()) per_group[g][i] = torch::zeros_like(p);
         per_group[g][i].copy_(t);
       }
 }
 
+void copy_kept_rows(torch::Tensor& dst, const torch::Tensor& old, const std::vector<int64_t>& source) {
+  std::vector<int64_t> at, from;
+  for (size_t i = 0; i < source.size(); ++i)
+    if (source[i] >= 0) {
+      at.push_back(static_cast<int64_t>(i));
+      from.push_back(source[i]);
+    }
+  torch::NoGradGuard no_grad;
+  if (!at.empty())
+    dst.index_copy_(0, torch::tensor(at, torch::kInt64),
+                    old.index_select(0, torch::tensor(from, torch::kInt64)));
+}
+
+void Optimizer::remap_rows(const torch::Tensor& param, const std::vector<int64_t>& source) {
+  NR_CHECK_MSG(param.dim() >= 1 && param.size(0) == static_cast<int64_t>(source.size()),
+               "remap_rows: the parameter has {} rows but the change {}",
+               param.dim() >= 1 ? param.size(0) : 0, source.size());
+  torch::NoGradGuard no_grad;
+  bool found = false;
+  for (size_t g = 0; g < m_groups.size(); ++g)
+    for (size_t i = 0; i < m_groups[g].params.size(); ++i) {
+      if (!m_groups[g].params[i].is_same(param)) continue;
+      found = true;
+      for (auto& [name, per_group] : m_state) {
+        torch::Tensor fresh = torch::zeros_like(param);
+        copy_kept_rows(fresh, per_group[g][i], source);
+        per_group[g][i] = fresh;
+      }
+    }
+  NR_CHECK_MSG(found, "remap_rows: the parameter is in none of the optimizer's groups");
+}
+
 std::vector<GroupSettings> read_group_settings(const Config& cfg,
-                                               const std::vector<ParamGroup>& groups) {
+                                               const std::vector<ParamGroupInfo>& groups) {
   const double lr = cfg.get<double>("lr", 1e-2);
   if (!(lr > 0)) cfg.fail("lr", format("the learning rate must be > 0, got {}", lr));
   const double weight_decay = cfg.get<double>("weight_decay", 0.0);
@@ -102,19 +136,34 @@ std::vector<GroupSettings> read_group_settings(const Config& cfg,
   return out;
 }
 
-const OptimizerRegistry& optimizers() {
-  static const OptimizerRegistry registry = [] {
-    OptimizerRegistry r("optimizer");
-    register_adam_optimizer(r);
-    register_sgd_optimizer(r);
-    return r;
-  }();
+OptimizerRegistry& optimizers() {
+  static OptimizerRegistry registry("optimizer");
   return registry;
 }
 
-std::unique_ptr<Optimizer> create_optimizer(const Config& cfg, std::vector<ParamGroup> groups) {
+std::vector<ParamGroupInfo> group_infos(const std::vector<ParamGroup>& groups) {
+  std::vector<ParamGroupInfo> out;
+  for (const auto& g : groups) out.push_back({g.name, g.is_grid});
+  return out;
+}
+
+OptimizerBuilder read_optimizer(const Config& cfg, const std::vector<ParamGroupInfo>& groups) {
   const std::string type = cfg.get<std::string>("type", "adam");
-  return optimizers().get(type, cfg.where("type"), cfg.path_of("type")).factory(cfg, std::move(groups));
+  OptimizerBuilder build =
+      optimizers().get(type, cfg.where("type"), cfg.path_of("type")).factory(cfg, groups);
+  // The model's groups must be the ones the config was read for (the settings are per group).
+  return [build, groups](std::vector<ParamGroup> params) {
+    NR_CHECK(params.size(), ==, groups.size());
+    for (size_t i = 0; i < groups.size(); ++i)
+      NR_CHECK_MSG(params[i].name == groups[i].name && params[i].is_grid == groups[i].is_grid,
+                   "the optimizer was read for group '{}' but is built for '{}'", groups[i].name,
+                   params[i].name);
+    return build(std::move(params));
+  };
+}
+
+std::unique_ptr<Optimizer> create_optimizer(const Config& cfg, std::vector<ParamGroup> groups) {
+  return read_optimizer(cfg, group_infos(groups))(std::move(groups));
 }
 
 bool gradients_finite(const std::vector<ParamGroup>& groups) {

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <deque>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,6 +24,13 @@ struct ParamGroup {
   std::string name;                   ///< "grid", "network", ... (config: optimizer.groups.NAME)
   std::vector<torch::Tensor> params;  ///< float32, contiguous, CPU, requires_grad
   bool is_grid = false;  ///< grid tables: no L2 by default, sparse (row-lazy) updates
+};
+
+/// What an optimizer config is read against before any parameter exists: a group's name and
+/// kind (a method declares the groups its model will have).
+struct ParamGroupInfo {
+  std::string name;
+  bool is_grid = false;
 };
 
 /// Effective settings of one group after the config is applied.
@@ -49,10 +57,14 @@ class Optimizer {
 
   /// Optimizer state (moments, step count) as named tensors, for checkpoints.
   virtual std::vector<std::pair<std::string, torch::Tensor>> state() const;
-  /// Restores state() output; InputError naming `source` when a tensor is missing or has the
-  /// wrong shape (a checkpoint from another config).
+  /// Restores state() output; InputError naming `source` when a tensor is missing or its
+  /// shape is not its parameter's (a checkpoint from another config). A parameter resized
+  /// since the optimizer was built (changed rows) takes state of its new shape.
   virtual void load_state(const std::vector<std::pair<std::string, torch::Tensor>>& state,
                           const std::string& source);
+  /// Follows a parameter whose rows changed (it is resized already): every per-parameter state
+  /// keeps the rows of kept ones (`source[i]` >= 0: old row), zero for new ones (-1).
+  void remap_rows(const torch::Tensor& param, const std::vector<int64_t>& source);
   virtual std::string to_string() const = 0;
 
  protected:
@@ -67,20 +79,31 @@ class Optimizer {
   std::deque<std::pair<std::string, std::vector<std::vector<torch::Tensor>>>> m_state;
 };
 
-/// Factories take the `optimizer` config map (its `type` already read) and the groups.
-using OptimizerRegistry =
-    Registry<std::unique_ptr<Optimizer>(const Config& cfg, std::vector<ParamGroup> groups)>;
-const OptimizerRegistry& optimizers();
+/// An optimizer config read and validated for a method's declared groups, not yet built:
+/// calling it with the model's parameter groups (the same names, in the same order) builds the
+/// optimizer and its state.
+using OptimizerBuilder = std::function<std::unique_ptr<Optimizer>(std::vector<ParamGroup> groups)>;
 
-/// Builds the optimizer of `cfg` (keys in configs/README.md, schema `train`, `optimizer.*`).
-/// Per-group keys live under optimizer.groups.NAME; a group name the method does not have is a
-/// ConfigError.
+/// Factories read the `optimizer` config map (its `type` already read) for the groups.
+using OptimizerRegistry =
+    Registry<OptimizerBuilder(const Config& cfg, const std::vector<ParamGroupInfo>& groups)>;
+/// Every optimizer, by `optimizer.type`; filled by the registration step (register_neural()).
+OptimizerRegistry& optimizers();
+
+/// Reads the optimizer of `cfg` (keys in configs/README.md, schema `train`, `optimizer.*`) for
+/// `groups`. Per-group keys live under optimizer.groups.NAME; a group name the method does not
+/// have is a ConfigError.
+OptimizerBuilder read_optimizer(const Config& cfg, const std::vector<ParamGroupInfo>& groups);
+/// read_optimizer() for the groups' names and kinds, then builds it for them.
 std::unique_ptr<Optimizer> create_optimizer(const Config& cfg, std::vector<ParamGroup> groups);
+
+/// The names and kinds of `groups`.
+std::vector<ParamGroupInfo> group_infos(const std::vector<ParamGroup>& groups);
 
 /// Reads the settings shared by every optimizer: lr, weight_decay, sparse_grid and the
 /// per-group overrides under `groups`.
 std::vector<GroupSettings> read_group_settings(const Config& cfg,
-                                               const std::vector<ParamGroup>& groups);
+                                               const std::vector<ParamGroupInfo>& groups);
 
 void register_adam_optimizer(OptimizerRegistry& r);
 void register_sgd_optimizer(OptimizerRegistry& r);
@@ -104,6 +127,11 @@ void for_each_updated_range(const torch::Tensor& p, const float* grad, bool spar
                  }
                });
 }
+
+/// Copies the rows of `old` that `source` keeps into `dst`: dst[i] = old[source[i]] for every
+/// source[i] >= 0 (other rows of `dst` are left as they are). For state that follows changed
+/// rows (optimizer moments, EMA shadows).
+void copy_kept_rows(torch::Tensor& dst, const torch::Tensor& old, const std::vector<int64_t>& source);
 
 /// True when every gradient of every group is finite (missing gradients count as finite).
 bool gradients_finite(const std::vector<ParamGroup>& groups);

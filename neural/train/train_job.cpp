@@ -18,32 +18,50 @@ namespace fs = std::filesystem;
 
 namespace {
 
+/// A train config read and validated: everything a run needs, nothing built, loaded or written
+/// and no global state changed (the thread count and the seed are applied by build()).
+struct TrainJobOptions {
+  int threads = 0;
+  uint64_t seed = 0;
+  std::string name;
+  std::unique_ptr<MethodOptions> method;
+  TrainerOptions trainer;
+};
+
+/// Reads every key: threads, seed, the method (data, model, loss), optimizer, schedule, EMA,
+/// output. ConfigError / InputError for bad input.
+TrainJobOptions read_train_job(const Config& cfg, const std::string& name_in) {
+  TrainJobOptions o;
+  o.threads = cfg.get<int>("threads", 0);
+  if (o.threads < 0) cfg.fail("threads", "must be >= 0 (0 = all cores)");
+  o.seed = cfg.get<uint64_t>("seed", 0);
+  // The command line passes the config file's name unless output.name is set.
+  const std::string cfg_name = cfg.child("output").get<std::string>("name", "train");
+  o.name = name_in.empty() ? cfg_name : name_in;
+  o.method = read_method(cfg);
+  o.trainer = TrainerOptions::read(cfg, o.method->parameter_groups());
+  cfg.check_unused();
+  return o;
+}
+
 struct Setup {
   std::unique_ptr<Trainer> trainer;
   std::string name;
 };
 
-/// Reads everything: threads, seed, the method (data, model, loss), optimizer, schedule, EMA,
-/// output. Nothing is written.
-Setup prepare(const Config& cfg, const std::string& name_in) {
-  const int threads = cfg.get<int>("threads", 0);
-  if (threads < 0) cfg.fail("threads", "must be >= 0 (0 = all cores)");
-  init_runtime();            // LibTorch joins the thread setting (idempotent)
-  set_num_threads(threads);  // LibTorch, OpenMP and Embree through the thread hooks
-  const auto seed = cfg.get<uint64_t>("seed", 0);
-  torch::manual_seed(seed);
-  Setup s;
-  // The command line passes the config file's name unless output.name is set.
-  const std::string cfg_name = cfg.child("output").get<std::string>("name", "train");
-  s.name = name_in.empty() ? cfg_name : name_in;
+/// The second step: threads, the data provider's step (a dataset config not in the cache is
+/// rendered here), the seeded model, the trainer.
+Setup build(const TrainJobOptions& o) {
+  init_runtime();              // LibTorch joins the thread setting (idempotent)
+  set_num_threads(o.threads);  // LibTorch, OpenMP and Embree through the thread hooks
+  o.method->prepare_data();
+  torch::manual_seed(o.seed);
   std::unique_ptr<Method> method;
   {
     ScopedTimer t("setup");
-    method = create_method(cfg);
+    method = o.method->build();
   }
-  s.trainer = std::make_unique<Trainer>(cfg, std::move(method), seed);
-  cfg.check_unused();
-  return s;
+  return {std::make_unique<Trainer>(o.trainer, std::move(method), o.seed), o.name};
 }
 
 Json scalars_json(const Scalars& v) {
@@ -135,7 +153,8 @@ Config load_run_config(const fs::path& run_dir) {
 TrainJobResult run_train_job(const Config& cfg, const fs::path& out, const std::string& name) {
   Stopwatch wall;
   reset_stats();
-  Setup s = prepare(cfg, name);
+  const TrainJobOptions options = read_train_job(cfg, name);
+  Setup s = build(options);
   RunDir run = RunDir::create("train", s.name, out);
   // A re-used output folder starts from scratch: old metrics or checkpoints would mix in.
   fs::remove(run / "metrics.jsonl");
@@ -145,7 +164,7 @@ TrainJobResult run_train_job(const Config& cfg, const fs::path& out, const std::
 }
 
 void check_train_config(const Config& cfg) {
-  prepare(cfg, "check");
+  read_train_job(cfg, "check");
 }
 
 TrainJobResult resume_train_job(const fs::path& run_dir, const std::vector<std::string>& overrides) {
@@ -153,7 +172,7 @@ TrainJobResult resume_train_job(const fs::path& run_dir, const std::vector<std::
   reset_stats();
   Config cfg = load_run_config(run_dir);
   cfg.apply_overrides(overrides);
-  Setup s = prepare(cfg, run_dir.filename().string());
+  Setup s = build(read_train_job(cfg, run_dir.filename().string()));
   const fs::path ckpt = Trainer::latest_checkpoint(run_dir);
   if (ckpt.empty())
     throw InputError(run_dir.string(), "has no checkpoint to resume from (checkpoints/step_*.pt)");
@@ -172,7 +191,7 @@ TrainJobResult run_eval_job(const fs::path& run_dir, const fs::path& checkpoint_
   reset_stats();
   Config cfg = load_run_config(run_dir);
   cfg.apply_overrides(overrides);
-  Setup s = prepare(cfg, "eval");
+  Setup s = build(read_train_job(cfg, "eval"));
   const fs::path ckpt = checkpoint_in.empty() ? Trainer::latest_checkpoint(run_dir) : checkpoint_in;
   if (ckpt.empty()) throw InputError(run_dir.string(), "has no checkpoint (checkpoints/step_*.pt)");
   s.trainer->load_checkpoint(ckpt, /*model_only=*/true);

@@ -21,8 +21,9 @@ struct TrainJobResult {
 TrainJobResult run_train_job(const Config& cfg, const std::filesystem::path& out,
                              const std::string& name);
 
-/// Reads and validates a train config as run_train_job() does (unknown keys, values, the data,
-/// the model) without training or writing anything. Throws ConfigError / InputError.
+/// Reads and validates a train config as run_train_job() does (unknown keys, values, the data
+/// source, the model's config) without building a model, loading or rendering data, writing
+/// anything or changing global state (thread counts, seeds). Throws ConfigError / InputError.
 void check_train_config(const Config& cfg);
 
 /// Continues the run in `run_dir` from its newest checkpoint, with its config.yaml plus

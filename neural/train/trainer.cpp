@@ -81,19 +81,37 @@ Scalars StepTally::totals() const {
   return out;
 }
 
+TrainerOptions TrainerOptions::read(const Config& cfg, const std::vector<ParamGroupInfo>& groups) {
+  TrainerOptions o;
+  o.train = TrainOptions::from_config(cfg.child("train"));
+  o.optimizer = read_optimizer(cfg.child("optimizer"), groups);
+  o.schedule = LrSchedule::from_config(cfg.child("schedule"), o.train.max_steps);
+  Config ema_cfg = cfg.child("ema");
+  o.ema_decay = ema_cfg.get<double>("decay", o.ema_decay);
+  if (!(o.ema_decay >= 0 && o.ema_decay < 1)) ema_cfg.fail("decay", "must be in [0, 1) (0 = no EMA)");
+  return o;
+}
+
+Trainer::Trainer(const TrainerOptions& options, std::unique_ptr<Method> method, uint64_t seed)
+    : m_method(std::move(method)), m_seed(seed) {
+  build(options);
+}
+
 Trainer::Trainer(const Config& cfg, std::unique_ptr<Method> method, uint64_t seed)
     : m_method(std::move(method)), m_seed(seed) {
-  m_options = TrainOptions::from_config(cfg.child("train"));
+  build(TrainerOptions::read(cfg, group_infos(m_method->parameter_groups())));
+}
+
+void Trainer::build(const TrainerOptions& options) {
+  m_options = options.train;
   m_groups = m_method->parameter_groups();
-  m_optimizer = create_optimizer(cfg.child("optimizer"), m_groups);
-  m_schedule = LrSchedule::from_config(cfg.child("schedule"), m_options.max_steps);
-  Config ema_cfg = cfg.child("ema");
-  const double decay = ema_cfg.get<double>("decay", 0.0);
-  if (!(decay >= 0 && decay < 1)) ema_cfg.fail("decay", "must be in [0, 1) (0 = no EMA)");
+  m_optimizer = options.optimizer(m_groups);
+  m_schedule = options.schedule;
   std::vector<torch::Tensor> all;
   for (const auto& g : m_groups) all.insert(all.end(), g.params.begin(), g.params.end());
-  m_ema = std::make_unique<Ema>(all, decay);
+  m_ema = std::make_unique<Ema>(all, options.ema_decay);
 }
+
 
 bool Trainer::step() {
   const int64_t step = m_state.step++;
@@ -126,6 +144,11 @@ bool Trainer::step() {
   m_optimizer->step(m_schedule.factor(step));
   m_ema->update();
   m_method->after_step(step);
+  // Rows the method added or removed: the optimizer's moments and the EMA follow them.
+  for (const RowChange& c : m_method->change_parameters(step)) {
+    m_optimizer->remap_rows(c.param, c.source);
+    m_ema->remap_rows(c.param, c.source);
+  }
   return true;
 }
 
@@ -279,6 +302,26 @@ void Trainer::load_checkpoint(const fs::path& file, bool model_only) {
                                              " method or model configuration", key));
     return t;
   };
+  // Parameters whose row count changes during training take the saved row count.
+  const std::vector<torch::Tensor> variable = m_method->variable_row_parameters();
+  auto resize_to_saved = [&](torch::Tensor p, const std::string& key) {
+    const bool is_variable = std::any_of(variable.begin(), variable.end(),
+                                         [&](const torch::Tensor& v) { return v.is_same(p); });
+    if (!is_variable) return;
+    const torch::Tensor saved = read(key);
+    if (saved.dim() != p.dim() || saved.sizes() == p.sizes() ||
+        saved.sizes().slice(1) != p.sizes().slice(1))
+      return;  // the same shape, or not only other rows (assign() reports it)
+    torch::NoGradGuard no_grad;
+    p.set_data(torch::zeros(saved.sizes(), p.options().requires_grad(false)));
+    p.mutable_grad() = torch::Tensor();
+  };
+  for (const auto& p : m_method->model().named_parameters())
+    resize_to_saved(p.value(), "model." + p.key());
+  // EMA shadows follow their parameters' (possibly new) shapes.
+  for (size_t i = 0; i < m_ema->shadows().size(); ++i)
+    if (m_ema->shadows()[i].sizes() != m_ema->params()[i].sizes())
+      m_ema->shadows()[i] = torch::zeros_like(m_ema->params()[i]);
   auto assign = [&](torch::Tensor dst, const std::string& key) {
     torch::Tensor src = read(key);
     if (src.sizes() != dst.sizes())

@@ -41,6 +41,18 @@ struct TrainOptions {
   static TrainOptions from_config(const Config& cfg);
 };
 
+/// Everything the trainer reads from a train config (`train`, `optimizer`, `schedule`, `ema`),
+/// read and validated for the parameter groups a method declares; the Trainer is built from it.
+struct TrainerOptions {
+  TrainOptions train;
+  OptimizerBuilder optimizer;
+  LrSchedule schedule;
+  double ema_decay = 0;  ///< 0 = no EMA
+
+  /// Reads the sections (nothing is built). ConfigError naming the file, line and key.
+  static TrainerOptions read(const Config& cfg, const std::vector<ParamGroupInfo>& groups);
+};
+
 /// Where training stands (saved in every checkpoint).
 struct TrainState {
   int64_t step = 0;             ///< steps taken (including skipped ones)
@@ -72,7 +84,9 @@ class TrainingDiverged : public std::runtime_error {
 
 class Trainer {
  public:
-  /// Builds the optimizer, schedule and EMA from `cfg` (the whole train config) for `method`.
+  /// Builds the optimizer, schedule and EMA from `options` for `method`.
+  Trainer(const TrainerOptions& options, std::unique_ptr<Method> method, uint64_t seed);
+  /// Reads TrainerOptions from `cfg` (the whole train config) for `method`'s groups, then builds.
   Trainer(const Config& cfg, std::unique_ptr<Method> method, uint64_t seed);
 
   Method& method() { return *m_method; }
@@ -103,6 +117,7 @@ class Trainer {
   static std::filesystem::path latest_checkpoint(const std::filesystem::path& run_dir);
 
  private:
+  void build(const TrainerOptions& options);
   void write_metrics_line(const Json& line);
   void prune_checkpoints(const std::filesystem::path& dir) const;
 

@@ -12,6 +12,7 @@
 #include "core/base/version.h"
 #include "core/run/run_dir.h"
 #include "neural/runtime.h"
+#include "scripts/cli/register_all.h"
 
 namespace nrlab::cli {
 
@@ -139,8 +140,10 @@ void print_main_help() {
 
 int run_main(const std::vector<std::string>& argv) {
   try {
-    // LibTorch's version and thread pools join the one thread setting before any command runs.
+    // LibTorch's version and thread pools join the one thread setting before any command runs;
+    // every library's components join the registries.
     neural::init_runtime();
+    register_all();
     if (argv.empty() || argv[0] == "-h" || argv[0] == "--help" || argv[0] == "help") {
       if (argv.size() >= 2) {
         Command c = commands().get(argv[1]).factory();

@@ -4,6 +4,7 @@
 // Exit codes: 0 success, 2 user error (bad config, bad input), 1 internal error.
 #pragma once
 
+#include <algorithm>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -57,6 +58,20 @@ int run_main(const std::vector<std::string>& argv);
 
 /// Applies --threads and --log-level (before any work).
 void apply_common_options(const Args& args);
+
+/// One "  NAME  doc" line per entry of a registry, sorted by name: help texts list the
+/// registered components, never a hand-kept list.
+template <class R>
+std::string registry_listing(const R& registry) {
+  size_t width = 0;
+  for (const auto& name : registry.names()) width = std::max(width, name.size());
+  std::string out;
+  for (const auto& name : registry.names()) {
+    const auto& e = registry.get(name);
+    out += "  " + name + std::string(width + 2 - name.size(), ' ') + e.doc + "\n";
+  }
+  return out;
+}
 
 // Subcommand registration (one file each in scripts/cli/).
 void register_render_command(CommandRegistry& r);

@@ -22,9 +22,16 @@ int run_dataset(const Args& args) {
   std::printf("dataset  %s%s\n", r.dir.string().c_str(), r.cached ? " (cached)" : "");
   for (const char* split : {"train", "val", "test"})
     std::printf("  %-6s %s\n", split, (r.dir / ("transforms_" + std::string(split) + ".json")).string().c_str());
-  if (const Json* nc = r.info.find("noise_ceiling"))
-    std::printf("  noise ceiling: PSNR(sRGB) %.2f dB between two independent renders of %s\n",
-                nc->at("psnr_srgb").as_number(), nc->at("view").as_string().c_str());
+  if (const Json* nc = r.info.find("noise_ceiling")) {
+    // null: the two renders were identical (a noiseless scene), so there is no ceiling.
+    const Json& p = nc->at("psnr_srgb");
+    if (p.is_number())
+      std::printf("  noise ceiling: PSNR(sRGB) %.2f dB between two independent renders of %s\n",
+                  p.as_number(), nc->at("view").as_string().c_str());
+    else
+      std::printf("  noise ceiling: none (two independent renders of %s are identical)\n",
+                  nc->at("view").as_string().c_str());
+  }
   return 0;
 }
 

@@ -4,8 +4,10 @@
 
 #include "core/base/format.h"
 #include "core/base/json.h"
+#include "core/register.h"
 #include "core/render/effects.h"
 #include "core/scene/load.h"
+#include "neural/register.h"
 #include "scripts/cli/cli.h"
 
 namespace nrlab::cli {
@@ -51,12 +53,44 @@ Json scene_info_json(const Scene& scene) {
   return j;
 }
 
+/// Every registered component, family by family (what configs can name).
+std::vector<ComponentFamily> all_components() {
+  std::vector<ComponentFamily> out = core_components();
+  for (ComponentFamily& f : neural::neural_components()) out.push_back(std::move(f));
+  out.push_back(describe_family(commands()));
+  return out;
+}
+
+int print_components(bool as_json) {
+  const std::vector<ComponentFamily> families = all_components();
+  if (as_json) {
+    Json j = Json::object();
+    for (const ComponentFamily& f : families) {
+      Json entries = Json::object();
+      for (const auto& [name, doc] : f.entries) entries.set(name, doc);
+      j.set(f.family, entries);
+    }
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+  }
+  for (const ComponentFamily& f : families) {
+    const bool ends_in_s = !f.family.empty() && f.family.back() == 's';
+    std::printf("%s%s:\n", f.family.c_str(), ends_in_s ? "es" : "s");
+    size_t width = 0;
+    for (const auto& e : f.entries) width = std::max(width, e.first.size());
+    for (const auto& [name, doc] : f.entries)
+      std::printf("  %-*s  %s\n", static_cast<int>(width), name.c_str(), doc.c_str());
+  }
+  return 0;
+}
+
 int run_info(const Args& args) {
   bool as_json = args.flag("json");
   args.check_options_used();
+  if (args.positionals.empty() && args.overrides.empty()) return print_components(as_json);
   if (args.positionals.size() != 1 || !args.overrides.empty())
     throw ConfigError({"command line"}, "",
-                      "usage: nrlab info SCENE [--json] (see nrlab info --help)");
+                      "usage: nrlab info [SCENE] [--json] (see nrlab info --help)");
   Scene scene = load_scene(args.positionals[0]);
   Json j = scene_info_json(scene);
   if (as_json) {
@@ -92,11 +126,13 @@ int run_info(const Args& args) {
 }  // namespace
 
 void register_info_command(CommandRegistry& r) {
-  r.add("info", "print a scene's statistics", [] {
+  r.add("info", "print a scene's statistics or the registered components", [] {
     Command c;
-    c.summary = "print a scene's statistics (triangles, materials, lights, bounds)";
+    c.summary = "print a scene's statistics, or every registered component";
     c.usage =
-        "Usage: nrlab info SCENE [--json]\n\n"
+        "Usage: nrlab info [SCENE] [--json]\n\n"
+        "Without SCENE: every registered component by family (integrators, samplers, methods,\n"
+        "encodings, losses, optimizers, commands) with one line each.\n"
         "SCENE is builtin:NAME, a scene file (.yaml), or a model (.gltf, .glb, .obj).\n"
         "Prints triangles, meshes and instances, materials by type, textures, lights by kind,\n"
         "the environment, the world-space bounds, the cameras, and the light-transport effects\n"

@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "core/config/config.h"
+#include "core/render/integrator.h"
 #include "core/render/render_job.h"
 #include "scripts/cli/cli.h"
 
@@ -45,8 +46,9 @@ void register_render_command(CommandRegistry& r) {
         "  variance.exr   per-pixel variance of the mean\n"
         "  summary.json   status, timings, counters, dropped samples, versions\n\n"
         "Overrides change any key, e.g. sampler.spp=64 film.resolution=[512,512]\n"
-        "integrator.type=normals scene=builtin:glossy_metal.\n"
-        "Integrators: albedo, normals, depth, ao (see configs/README.md).\n";
+        "integrator.type=normals scene=builtin:glossy_metal.\n\n"
+        "Integrators (integrator.type; keys in configs/README.md):\n" +
+        registry_listing(integrator_registry());
     c.run = run_render;
     return c;
   });

@@ -52,6 +52,7 @@ int run_task(const Args& args, const std::string& task) {
 
 int run_sweep_command(const Args& args) {
   if (auto task = args.option("task")) return run_task(args, *task);
+  const bool check_only = args.flag("check");
   SweepOptions o;
   o.executor = args.option("executor").value_or("local");
   if (auto jobs = args.option("jobs")) o.jobs = parse_int_option("jobs", *jobs, 1);
@@ -65,6 +66,14 @@ int run_sweep_command(const Args& args) {
   o.out = args.out;
   SweepSpec spec = load_sweep_spec(args.positionals[0], args.overrides);
   if (args.threads) spec.resources.threads = *args.threads;
+  if (check_only) {
+    // Every run's config, checked as the runs would check it; nothing is written.
+    const SweepPlan plan = plan_sweep(spec, sweep_folder(spec, o));
+    validate_sweep(spec, plan, validate_run);
+    std::printf("sweep %s: %zu runs%s checked: every config is valid\n", spec.name.c_str(),
+                plan.runs.size(), plan.reference ? " and the reference" : "");
+    return 0;
+  }
   SweepOutcome r = run_sweep(spec, o, validate_run);
   std::printf("sweep %s: %d runs: %d ok, %d failed, %d finished before%s\n", spec.name.c_str(),
               r.total, r.ok, r.failed, r.skipped, r.interrupted ? " (interrupted)" : "");
@@ -108,6 +117,7 @@ void register_sweep_command(CommandRegistry& r) {
         "  key=value         overrides of the spec itself (e.g. repeats=1)\n"
         "Writes DIR/results.csv and DIR/results.jsonl (axis values, metrics, time, memory,\n"
         "status). Ctrl-C stops the runs in flight; the sweep resumes where it stopped.\n"
+        "  --check           only check every run's config (nothing runs or is written)\n"
         "--task runs one run of an existing sweep folder (what each Slurm task executes).\n"
         "Then: nrlab report DIR.\n";
     c.value_options = {"executor", "jobs", "task", "nrlab", "poll-seconds"};

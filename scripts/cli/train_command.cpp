@@ -2,7 +2,9 @@
 // nrlab eval RUN_DIR [key=value ...] [--checkpoint FILE]
 #include <cstdio>
 
+#include "core/base/strings.h"
 #include "core/config/config.h"
+#include "neural/train/method_registry.h"
 #include "neural/train/train_job.h"
 #include "scripts/cli/cli.h"
 
@@ -63,9 +65,9 @@ int run_eval(const Args& args) {
 }  // namespace
 
 void register_train_command(CommandRegistry& r) {
-  r.add("train", "train a method (image_fit, ...)", [] {
+  r.add("train", "train a method", [] {
     Command c;
-    c.summary = "train a method from a config (image_fit, ...)";
+    c.summary = "train a method from a config (" + join(neural::methods().names(), ", ") + ")";
     c.usage =
         "Usage: nrlab train CONFIG [key=value ...] [--out DIR] [--threads N]\n"
         "       nrlab train --resume RUN_DIR [key=value ...]\n\n"
@@ -79,7 +81,9 @@ void register_train_command(CommandRegistry& r) {
         "  plus the method's evaluation outputs (image_fit: reconstruction.png,\n"
         "  reference.png, error_map.png)\n\n"
         "--resume continues a run from its newest checkpoint (e.g. with train.max_steps=N).\n"
-        "Examples: nrlab train configs/methods/image_fit.yaml train.max_seconds=60\n";
+        "Examples: nrlab train configs/methods/image_fit.yaml train.max_seconds=60\n\n"
+        "Methods (the config's `method` key; keys in configs/README.md):\n" +
+        registry_listing(neural::methods());
     c.value_options = {"resume"};
     c.run = run_train;
     return c;

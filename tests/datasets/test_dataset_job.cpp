@@ -6,6 +6,7 @@
 // nrlab-test-labels: integration
 #include "core/base/error.h"
 #include "core/base/json.h"
+#include "core/base/format.h"
 #include "core/base/log.h"
 #include "core/image/image_io.h"
 #include "datasets/generate/dataset_job.h"
@@ -94,6 +95,69 @@ TEST(DatasetJob, WritesTheBlenderFormatAndCaches) {
   EXPECT_EQ(entries, 2);
   set_log_level(LogLevel::Info);
   EXPECT_EQ(testing::report_undocumented_keys({"render"}), 0);
+}
+
+/// A dataset config of a scene file in `dir` that places `mesh.obj` (a triangle under a
+/// constant environment), rendered at 12x12 into `dir`/cache.
+Config mesh_dataset(const testing::ScratchDir& dir, int spp = 2) {
+  dir.write("scene.yaml",
+            "materials: [{name: m, type: diffuse, base_color: [0.5, 0.5, 0.5]}]\n"
+            "objects: [{type: mesh, file: mesh.obj, material: m}]\n"
+            "environment: {type: constant, radiance: [1, 1, 1]}\n");
+  Config cfg = Config::parse(
+      format("scene: {}\nfilm: {{resolution: [12, 12]}}\nsampler: {{spp: {}}}\n"
+             "integrator: {{type: path, max_depth: 1}}\nthreads: 1\n"
+             "dataset: {{splits: {{train: 1, val: 1, test: 1}}, cache: {}, aovs: [],\n"
+             "          cameras: {{type: hemisphere, radius: 3, min_elevation: 60, max_elevation: 80}}}}\n",
+             (dir / "scene.yaml").string(), spp, (dir / "cache").string()),
+      (dir / "dataset.yaml").string(), "render");
+  return cfg;
+}
+
+TEST(DatasetJob, ACachedDatasetFollowsEveryFileItsSceneLoads) {
+  // The cache key covers the mesh the scene file references, not only the scene file.
+  testing::ScratchDir dir;
+  set_log_level(LogLevel::Warn);
+  dir.write("mesh.obj", "v -1 0 -1\nv 1 0 -1\nv 0 0 1\nf 1 3 2\n");
+  const DatasetJobResult first = run_dataset_job(mesh_dataset(dir), {}, "mesh");
+  EXPECT_FALSE(first.cached);
+  EXPECT_TRUE(run_dataset_job(mesh_dataset(dir), {}, "mesh").cached) << "unchanged: from the cache";
+  // The same mesh file with another triangle: the scene file did not change, the dataset did.
+  dir.write("mesh.obj", "v -1 0 -1\nv 1 0 -1\nv 0 0.5 1\nf 1 3 2\n");
+  const DatasetJobResult changed = run_dataset_job(mesh_dataset(dir), {}, "mesh");
+  EXPECT_FALSE(changed.cached) << "a changed mesh must not reuse " << first.dir;
+  EXPECT_NE(changed.dir, first.dir);
+  // The key names the files it covers through the scene: the scene file and the mesh.
+  const DatasetJob job = read_dataset_job(mesh_dataset(dir), {}, "mesh");
+  ASSERT_EQ(job.setup.scene.files.size(), 2u);
+  EXPECT_EQ(fs::path(job.setup.scene.files[0]).filename(), "scene.yaml");
+  EXPECT_EQ(fs::path(job.setup.scene.files[1]).filename(), "mesh.obj");
+  // The thread count is not part of the key (the images are the same bits for any).
+  Config other_threads = mesh_dataset(dir);
+  other_threads.apply_override("threads=2");
+  EXPECT_TRUE(run_dataset_job(other_threads, {}, "mesh").cached);
+  set_log_level(LogLevel::Info);
+}
+
+TEST(DatasetJob, ANoiselessDatasetWithAnInfiniteNoiseCeilingLoadsAgain) {
+  // One diffuse triangle, outside every camera's view, under a constant environment: every
+  // sample of every pixel is the environment's radiance, so two independent renders are
+  // identical and the ceiling's PSNR is infinite (written as null, with `identical`). The
+  // second run must find the dataset in the cache (it failed to read the null back).
+  testing::ScratchDir dir;
+  set_log_level(LogLevel::Warn);
+  dir.write("mesh.obj", "v 500 0 500\nv 501 0 500\nv 500 0 501\nf 1 3 2\n");
+  Config cfg = mesh_dataset(dir, 1);
+  cfg.apply_override("film.filter=box");
+  const DatasetJobResult first = run_dataset_job(cfg, {}, "flat");
+  const Json& nc = first.info.at("noise_ceiling");
+  ASSERT_TRUE(nc.at("identical").as_bool()) << nc.dump();
+  Config again = mesh_dataset(dir, 1);
+  again.apply_override("film.filter=box");
+  const DatasetJobResult second = run_dataset_job(again, {}, "flat");
+  EXPECT_TRUE(second.cached);
+  EXPECT_TRUE(second.info.at("noise_ceiling").at("psnr_srgb").is_null());
+  set_log_level(LogLevel::Info);
 }
 
 TEST(DatasetJob, BadInputFailsBeforeRendering) {

@@ -92,7 +92,9 @@ TEST(Cli, InfoPrintsSceneStatistics) {
   ASSERT_EQ(j.code, 0) << j.err;
   Json info = Json::parse(j.out);
   EXPECT_EQ(info.at("materials").at("conductor").as_int(), 3);
-  EXPECT_EQ(run({"info"}).code, 2);
+  // Without a scene: the registered components (tests/scripts/test_registered_components.cpp).
+  EXPECT_EQ(run({"info"}).code, 0);
+  EXPECT_EQ(run({"info", "builtin:cornell_box", "builtin:white_furnace"}).code, 2);
   EXPECT_EQ(run({"info", "builtin:cornell_box", "--jsn"}).code, 2);
 }
 

@@ -12,13 +12,12 @@
 // Two drivers share that one per-bounce step: path_li traces one path at a time, and the
 // wavefront path_li_batch (what the renderer uses, render.batch paths at a time) hands every
 // bounce's rays and then its shadow rays to Embree as one batch, which keeps Embree's code and
-// data hot and lets it trace 16-wide packets (bench pathtracer: about 25% more rays/s on the
-// Cornell box). With the sobol sampler it also makes each chunk of paths' surface
-// interactions, light samples and (for untextured Lambertian materials) BSDF frames,
-// evaluations and samples ahead of their bounces, eight points per AVX2 instruction
+// data hot and lets it trace 16-wide packets. With the sobol sampler it also makes each chunk
+// of paths' surface interactions, light samples and (for untextured Lambertian materials) BSDF
+// frames, evaluations and samples ahead of their bounces, eight points per AVX2 instruction
 // (LightSet::choose_and_sample(), MaterialBxdfs::diffuse_ahead(): bit for bit the scalar
-// calls, this file being compiled without FMA contraction like theirs; together about 1.28x
-// the Cornell box's render speed). Both drivers give the same bits.
+// calls, this file being compiled without FMA contraction like theirs). Both drivers give the
+// same bits. What each of these gained is measured in docs/measurements.md.
 #include <array>
 #include <cmath>
 #include <optional>

@@ -1,5 +1,5 @@
 // The film's guards and variance, the renderer's determinism across thread counts and its
-// time budget, and ambient occlusion against an analytic answer.
+// time budget (ambient occlusion's analytic checks: tests/classical/test_ao.cpp).
 // nrlab-test-labels: unit statistical
 #include <algorithm>
 #include <cmath>
@@ -14,6 +14,7 @@
 #include "core/render/renderer.h"
 #include "core/sampling/sampler.h"
 #include "core/scene/load.h"
+#include "tests/testing/render_fixture.h"
 #include "tests/testing/testing.h"
 
 namespace nrlab {
@@ -52,37 +53,22 @@ TEST(Film, VarianceOfTheMeanMatchesTheSamples) {
   EXPECT_NEAR(film.variance_of_mean().at(0, 0, 0), 55.0 / 60.0, 1e-6);
 }
 
-struct Fixture {
-  Scene scene;
-  std::unique_ptr<EmbreeScene> accel;
-  std::unique_ptr<LightSet> lights;
-  std::unique_ptr<Camera> camera;
-  RenderContext ctx() const { return {scene, *accel, *camera, lights.get()}; }
-};
-
-Fixture make_fixture(const std::string& spec, Vec2i res) {
-  Fixture f;
-  f.scene = load_scene(spec);
-  f.accel = std::make_unique<EmbreeScene>(f.scene);
-  f.lights = std::make_unique<LightSet>(f.scene);
-  f.camera = std::make_unique<Camera>(f.scene.cameras[0], res);
-  return f;
-}
-
-Config yaml(const std::string& text) {
-  return Config::parse(text, "<test>", "");
-}
+using Fixture = testing::RenderFixture;
+using testing::make_render_fixture;
+constexpr auto make_fixture = &make_render_fixture;
+constexpr auto yaml = &testing::yaml_config;
 
 TEST(Renderer, BitIdenticalForAnyThreadCount) {
-  // Every registered sampler with the AO integrator, and every registered integrator with the
-  // default sampler, on a scene with glass, metal, textures and every kind of light.
+  // Every registered sampler with the path tracer, and every integrator core registers with the
+  // default sampler, on a scene with glass, metal, textures and every kind of light (every
+  // integrator of every library: tests/scripts/test_registered_components.cpp).
   set_log_level(LogLevel::Warn);
   Fixture f =
       make_fixture((testing::source_dir() / "configs/scenes/example.yaml").string(), {40, 30});
   RenderContext ctx = f.ctx();
   PixelFilter filter = PixelFilter::from_config(yaml("filter: gaussian"));
   std::vector<std::pair<std::string, std::string>> cases;
-  for (const auto& s : sampler_registry().names()) cases.emplace_back(s, "ao");
+  for (const auto& s : sampler_registry().names()) cases.emplace_back(s, "path");
   for (const auto& i : integrator_registry().names()) cases.emplace_back("sobol", i);
   for (const auto& [sampler_type, integrator_type] : cases) {
     auto sampler = create_sampler(yaml("type: " + sampler_type + "\nspp: 8\n"));
@@ -169,7 +155,7 @@ TEST(Renderer, TimeBudgetStopsAfterAPass) {
   Fixture f = make_fixture("builtin:cornell_box", {16, 16});
   RenderContext ctx = f.ctx();
   auto sampler = create_sampler(yaml("spp: 100000\n"));
-  auto integrator = create_integrator(yaml("type: ao\n"));
+  auto integrator = create_integrator(yaml("type: normals\n"));
   RenderOptions o;
   o.spp = 100000;
   o.max_seconds = 0.05;
@@ -205,67 +191,6 @@ TEST(Renderer, PassCallbackSeesEveryPassAndLeavesTheImageUnchanged) {
   EXPECT_TRUE(std::is_sorted(seconds.begin(), seconds.end()));
   EXPECT_LE(seconds.back(), r.seconds + 1e-9);
   EXPECT_EQ(r.film.mean().values(), one_pass);
-}
-
-TEST(AmbientOcclusion, MatchesTheAnalyticDiskOccluder) {
-  // A floor point under a disk of radius R at height h (centred above it) sees the disk in a
-  // cone of half-angle a = atan(R / h); the cosine-weighted fraction of that cone is sin^2(a),
-  // so AO = 1 - R^2 / (R^2 + h^2). The camera looks straight down at the centre with a tiny
-  // field of view (pixels within 0.2% of h of the centre: the AO there differs from the centre
-  // value by < 1e-5).
-  const float R = 1.f, h = 1.f;
-  std::string scene = format(
-      "materials: [{{name: m}}]\n"
-      "objects:\n"
-      "  - {{type: quad, size: [100, 100], material: m}}\n"
-      "  - {{type: disk, center: [0, {}, 0], normal: [0, -1, 0], radius: {}, segments: 4096, "
-      "material: m}}\n"
-      "camera: {{position: [0, 0.5, 0], look_at: [0, 0, 0], up: [0, 0, -1], fov: 0.2}}\n",
-      h, R);
-  testing::ScratchDir dir;
-  auto path = dir.write("disk.yaml", scene);
-  Fixture f = make_fixture(path.string(), {8, 8});
-  RenderContext ctx = f.ctx();
-  auto sampler = create_sampler(yaml("type: independent\nspp: 64\nseed: 3\n"));
-  auto integrator = create_integrator(yaml("type: ao\nsamples: 64\nnormal: geometric\n"));
-  RenderOptions o;
-  o.spp = 64;
-  o.progress = false;
-  Image img = render(ctx, *integrator, *sampler, PixelFilter{}, o).film.mean();
-  double mean = 0;
-  for (int y = 0; y < 8; ++y)
-    for (int x = 0; x < 8; ++x) mean += img.at(x, y, 0) / 64.0;
-  double expected = 1.0 - R * R / (R * R + h * h);
-  // The disk is a 4096-gon: its area is smaller than the circle's by a relative 4e-7.
-  // Independent Bernoulli trials: n = 64 pixels x 64 spp x 64 rays; 4 sigma (false-failure
-  // rate 6e-5).
-  double n = 64.0 * 64 * 64, sigma = std::sqrt(expected * (1 - expected) / n);
-  EXPECT_NEAR(mean, expected, 4 * sigma + 1e-5) << "sigma " << sigma;
-  RecordProperty("ao_mean", std::to_string(mean));
-}
-
-TEST(AmbientOcclusion, ClosedRoomIsFullyOccludedAndOpenPlaneIsNot) {
-  testing::ScratchDir dir;
-  auto closed = dir.write("closed.yaml",
-                          "materials: [{name: m}]\nobjects: [{type: box, size: [2, 2, 2], "
-                          "flip_normals: true, material: m}]\n"
-                          "camera: {position: [0, 0, 0.5], look_at: [0, 0, -1]}\n");
-  auto open =
-      dir.write("open.yaml",
-                "materials: [{name: m}]\nobjects: [{type: quad, size: [10, 10], material: m}]\n"
-                "camera: {position: [0, 3, 0.1], look_at: [0, 0, 0]}\n");
-  for (auto [path, value] : {std::pair{closed, 0.f}, std::pair{open, 1.f}}) {
-    Fixture f = make_fixture(path.string(), {8, 8});
-    RenderContext ctx = f.ctx();
-    auto sampler = create_sampler(yaml("spp: 4\n"));
-    auto integrator = create_integrator(yaml("type: ao\nsamples: 16\n"));
-    RenderOptions o;
-    o.spp = 4;
-    o.progress = false;
-    Image img = render(ctx, *integrator, *sampler, PixelFilter{}, o).film.mean();
-    for (int y = 0; y < 8; ++y)
-      for (int x = 0; x < 8; ++x) EXPECT_EQ(img.at(x, y, 0), value) << path;
-  }
 }
 
 }  // namespace

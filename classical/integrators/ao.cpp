@@ -4,6 +4,7 @@
 // estimated with cosine-weighted directions (pdf cos/pi), so each sample is just V.
 #include <cmath>
 
+#include "classical/register.h"
 #include "core/accel/embree_scene.h"
 #include "core/accel/interaction.h"
 #include "core/base/format.h"
@@ -14,7 +15,7 @@
 #include "core/sampling/warp.h"
 #include "core/scene/scene.h"
 
-namespace nrlab {
+namespace nrlab::classical {
 
 namespace {
 
@@ -72,4 +73,4 @@ void register_ao_integrator(IntegratorRegistry& registry) {
                [](const Config& c) { return std::make_unique<AoIntegrator>(c); });
 }
 
-}  // namespace nrlab
+}  // namespace nrlab::classical

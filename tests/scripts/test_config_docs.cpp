@@ -4,7 +4,10 @@
 // fails for each key that the README's table for that schema does not list.
 //
 // The README's format is described in tests/testing/config_docs.h. LibTorch components
-// (encodings, networks, losses) are checked by tests/neural/test_neural_config_docs.cpp.
+// (encodings, networks, losses) are checked by tests/neural/test_neural_config_docs.cpp. The
+// test lives with the application (tests/scripts/) because configs/ names components of every
+// library (the quick-start render uses classical/'s ambient occlusion): register_all() fills
+// the registries first.
 // nrlab-test-labels: integration
 #include "core/base/log.h"
 #include "core/experiment/sweep_spec.h"

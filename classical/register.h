@@ -1,0 +1,18 @@
+// classical/'s part of the registration step (see core/register.h): its integrators join core's
+// in the one integrator registry, so `integrator.type: ao` renders through `nrlab render` like
+// the path tracer. A new technique adds its files under classical/ and one line in
+// register.cpp.
+#pragma once
+
+#include "core/render/integrator.h"
+
+namespace nrlab::classical {
+
+/// Registers core's components (register_core()) and classical/'s: the `ao` integrator.
+/// Idempotent.
+void register_classical();
+
+// One function per integrator file (classical/integrators/), called by register_classical().
+void register_ao_integrator(IntegratorRegistry& registry);
+
+}  // namespace nrlab::classical

@@ -1,0 +1,23 @@
+#include "core/register.h"
+
+#include <mutex>
+
+#include "core/render/integrator.h"
+#include "core/sampling/sampler.h"
+
+namespace nrlab {
+
+void register_core() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    register_path_integrators(integrator_registry());
+    register_aov_integrators(integrator_registry());
+    register_builtin_samplers(sampler_registry());
+  });
+}
+
+std::vector<ComponentFamily> core_components() {
+  return {describe_family(integrator_registry()), describe_family(sampler_registry())};
+}
+
+}  // namespace nrlab

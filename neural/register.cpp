@@ -1,0 +1,31 @@
+#include "neural/register.h"
+
+#include <mutex>
+
+#include "datasets/register.h"
+#include "neural/encoding/encoding.h"
+#include "neural/loss/loss.h"
+#include "neural/optim/optimizer.h"
+#include "neural/train/method.h"
+
+namespace nrlab::neural {
+
+void register_neural() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    datasets::register_datasets();
+    register_builtin_encodings(encodings());
+    register_builtin_losses(losses());
+    register_adam_optimizer(optimizers());
+    register_sgd_optimizer(optimizers());
+    register_image_fit_method(methods());
+    register_nerf_method(methods());
+  });
+}
+
+std::vector<ComponentFamily> neural_components() {
+  return {describe_family(methods()), describe_family(encodings()), describe_family(losses()),
+          describe_family(optimizers())};
+}
+
+}  // namespace nrlab::neural

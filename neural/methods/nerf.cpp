@@ -1,10 +1,11 @@
-// nerf: an instant-ngp-style NeRF. A 3D hash grid and a small MLP give a density (truncated
-// exponential) and 15 geometry features; spherical harmonics (degree 4) of the view direction
-// and those features give the colour through a second MLP (sigmoid). Rays from random pixels of
-// random training views are marched through an occupancy grid (empty space skipped) and
-// composited by the fused volume-rendering kernel (early termination); with alpha in the data,
-// each training ray gets a random background colour, so the model learns transparency instead of
-// baking the background in. Evaluation renders the held-out views and scores them with the
+// nerf: an instant-ngp-style NeRF (the model: neural/nerf/nerf_model.h). A 3D hash grid and a
+// small MLP give a density (truncated exponential of the first output) and geometry features;
+// spherical harmonics (degree 4) of the unit view direction and those features give the colour
+// through a second MLP (sigmoid). Rays from random pixels of random training views are marched
+// through an occupancy grid (empty space skipped) and composited by the fused volume-rendering
+// kernel (early termination); with alpha in the data, each training ray gets a random
+// background colour, so the model learns transparency instead of baking the background in.
+// Evaluation renders the held-out views; datasets::evaluate_views() scores them with the
 // protocol of docs/evaluation.md (PSNR and SSIM of sRGB images over the dataset's background).
 #include <algorithm>
 #include <cmath>

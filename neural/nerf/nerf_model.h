@@ -39,8 +39,9 @@ class NerfModel : public torch::nn::Module {
   /// geometry: [N, kGeometryFeatures]; dirs: [N, 3] unit world-space view directions ->
   /// [N, 3] colours in (0, 1).
   torch::Tensor color(const torch::Tensor& geometry, const torch::Tensor& dirs) {
-    // Directions from [-1, 1] to the encoding's [0, 1] domain.
-    torch::Tensor d = m_direction->forward((dirs + 1) * 0.5);
+    // The direction encoding takes unit directions as they are (spherical harmonics are the
+    // basis on the unit sphere; tcnn's [0, 1] remap is not ours).
+    torch::Tensor d = m_direction->forward(dirs);
     return torch::sigmoid(m_color->forward(torch::cat({geometry, d}, 1)));
   }
   Encoding& position_encoding() { return *m_position; }

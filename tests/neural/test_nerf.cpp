@@ -7,6 +7,9 @@
 #include "core/base/fs.h"
 #include "core/base/json.h"
 #include "core/base/log.h"
+#include "neural/encoding/encoding.h"
+#include "neural/nerf/nerf_model.h"
+#include "neural/network/mlp.h"
 #include "neural/train/method.h"
 #include "neural/train/trainer.h"
 #include "tests/testing/testing.h"
@@ -85,6 +88,30 @@ TEST(Nerf, BadDataSectionsFailBeforeTraining) {
   NR_EXPECT_THROW_MSG(create_method(smoke_config({"data.path=/nonexistent"})), InputError,
                       "no transforms");
   NR_EXPECT_THROW_MSG(create_method(smoke_config({"data.box=[0,0,0,0,1,1]"})), ConfigError, "box");
+}
+
+TEST(NerfModel, TheColourNetworkSeesTheDirectionEncodingOfUnitViewDirections) {
+  // The direction encoding (spherical harmonics: the basis on the unit sphere) must be given
+  // the unit view direction itself. The model once passed (d + 1) / 2, a point off the sphere,
+  // so the colour network saw SH polynomials of the wrong points; this compares the model's
+  // colour with the networks applied by hand to the encoding of d.
+  torch::manual_seed(3);
+  auto sh = create_encoding(Config::parse("type: spherical_harmonics\ndegree: 4\n", "<test>", "encoding"), 3);
+  auto identity = create_encoding(Config::parse("type: identity\n", "<test>", "encoding"), 3);
+  auto position = create_encoding(Config::parse("type: frequency\nn_frequencies: 2\n", "<test>", "encoding"), 3);
+  const Config net = Config::parse("width: 16\nn_hidden_layers: 1\n", "<test>", "network");
+  constexpr int kF = NerfModel::kGeometryFeatures;
+  for (const EncodingPtr& dir : {sh, identity}) {
+    auto density = create_mlp(net, position->out_dim(), kF);
+    auto color = create_mlp(net, kF + dir->out_dim(), 3);
+    NerfModel model(position, density, dir, color);
+    torch::NoGradGuard no_grad;
+    torch::Tensor d = torch::randn({64, 3});
+    d = d / d.norm(2, 1, true);
+    const torch::Tensor g = torch::randn({64, kF});
+    const torch::Tensor expected = torch::sigmoid(color->forward(torch::cat({g, dir->forward(d)}, 1)));
+    EXPECT_TRUE(torch::equal(model.color(g, d), expected)) << dir->to_string();
+  }
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include "core/render/integrator.h"
 #include "core/sampling/sampler.h"
+#include "core/scene/shapes.h"
 
 namespace nrlab {
 
@@ -13,11 +14,13 @@ void register_core() {
     register_path_integrators(integrator_registry());
     register_aov_integrators(integrator_registry());
     register_builtin_samplers(sampler_registry());
+    register_builtin_shapes(shape_registry());
   });
 }
 
 std::vector<ComponentFamily> core_components() {
-  return {describe_family(integrator_registry()), describe_family(sampler_registry())};
+  return {describe_family(integrator_registry()), describe_family(sampler_registry()),
+          describe_family(shape_registry())};
 }
 
 }  // namespace nrlab

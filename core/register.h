@@ -11,11 +11,12 @@
 
 namespace nrlab {
 
-/// Adds core's components to the shared registries: the integrators path, albedo, normals and
-/// depth, and the samplers. Idempotent and thread-safe (the first call registers).
+/// Adds core's components to the shared registries: the integrators path, direct, albedo,
+/// normals and depth, the samplers and the shapes. Idempotent and thread-safe (the first call
+/// registers).
 void register_core();
 
-/// The families core owns (integrators, with every library's additions, and samplers), as
+/// The families core owns (integrators, with every library's additions, samplers, shapes), as
 /// registered so far.
 std::vector<ComponentFamily> core_components();
 

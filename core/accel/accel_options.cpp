@@ -1,50 +1,37 @@
 #include "core/accel/accel_options.h"
 
+#include "core/base/enum_table.h"
 #include "core/base/format.h"
 #include "core/config/config.h"
 
 namespace nrlab {
 
+namespace {
+constexpr EnumTable<BuildQuality, 3> kBuildQualities{{{{BuildQuality::Low, "low"},
+                                                       {BuildQuality::Medium, "medium"},
+                                                       {BuildQuality::High, "high"}}}};
+constexpr EnumTable<BatchApi, 3> kBatchApis{
+    {{{BatchApi::Auto, "auto"}, {BatchApi::Stream, "stream"}, {BatchApi::Packet, "packet16"}}}};
+constexpr EnumTable<InstancingMode, 2> kInstancingModes{
+    {{{InstancingMode::Auto, "auto"}, {InstancingMode::Flatten, "flatten"}}}};
+}  // namespace
+
 std::string to_string(BuildQuality q) {
-  switch (q) {
-    case BuildQuality::Low:
-      return "low";
-    case BuildQuality::Medium:
-      return "medium";
-    case BuildQuality::High:
-      return "high";
-  }
-  return "?";
+  return std::string(kBuildQualities.name(q));
 }
 
 std::string to_string(BatchApi a) {
-  switch (a) {
-    case BatchApi::Auto:
-      return "auto";
-    case BatchApi::Stream:
-      return "stream";
-    case BatchApi::Packet:
-      return "packet16";
-  }
-  return "?";
+  return std::string(kBatchApis.name(a));
 }
 
 std::string to_string(InstancingMode m) {
-  switch (m) {
-    case InstancingMode::Auto:
-      return "auto";
-    case InstancingMode::Flatten:
-      return "flatten";
-  }
-  return "?";
+  return std::string(kInstancingModes.name(m));
 }
 
 AccelOptions AccelOptions::from_config(const Config& cfg) {
   AccelOptions o;
   o.robust = cfg.get<bool>("robust", false);
-  const std::string q = cfg.get_choice("build_quality", "medium", {"low", "medium", "high"});
-  o.build_quality =
-      q == "low" ? BuildQuality::Low : (q == "high" ? BuildQuality::High : BuildQuality::Medium);
+  o.build_quality = read_enum(cfg, "build_quality", BuildQuality::Medium, kBuildQualities);
   return o;
 }
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/base/enum_table.h"
 #include "core/base/format.h"
 #include "core/config/config.h"
 
@@ -92,9 +93,14 @@ float PixelFilter::pdf(const Vec2f& o) const {
   return pdf_1d(m_type, o.x, m_radius, m_sigma) * pdf_1d(m_type, o.y, m_radius, m_sigma);
 }
 
+namespace {
+using FilterType = PixelFilter::Type;
+constexpr EnumTable<FilterType, 3> kFilterTypes{
+    {{{FilterType::Box, "box"}, {FilterType::Tent, "tent"}, {FilterType::Gaussian, "gaussian"}}}};
+}  // namespace
+
 PixelFilter PixelFilter::from_config(const Config& film) {
-  std::string name = film.get_choice("filter", "box", {"box", "tent", "gaussian"});
-  const Type type = name == "box" ? Type::Box : (name == "tent" ? Type::Tent : Type::Gaussian);
+  const Type type = read_enum(film, "filter", Type::Box, kFilterTypes);
   float default_radius = type == Type::Box ? 0.5f : (type == Type::Tent ? 1.f : 1.5f);
   const float radius = film.get<float>("filter_radius", default_radius);
   if (!(radius > 0.f) || !std::isfinite(radius))
@@ -108,8 +114,7 @@ PixelFilter PixelFilter::from_config(const Config& film) {
 }
 
 std::string PixelFilter::to_string() const {
-  const char* names[] = {"box", "tent", "gaussian"};
-  return format("PixelFilter({}, radius {})", names[static_cast<int>(m_type)], m_radius);
+  return format("PixelFilter({}, radius {})", kFilterTypes.name(m_type), m_radius);
 }
 
 }  // namespace nrlab

@@ -26,6 +26,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "core/base/enum_table.h"
 #include "core/base/error.h"
 #include "core/base/format.h"
 
@@ -313,6 +314,14 @@ struct ConfigValue<V> {
     return detail::make_sequence_node(std::move(items));
   }
 };
+
+/// Reads `key` as one of the table's names (default `default_value`, recorded by name); a
+/// name not in the table is a ConfigError with "did you mean" and the known names.
+template <class E, size_t N>
+E read_enum(const Config& cfg, std::string_view key, E default_value,
+            const EnumTable<E, N>& table) {
+  return *table.find(cfg.get_choice(key, std::string(table.name(default_value)), table.names()));
+}
 
 // --- Template definitions ---------------------------------------------------------------------
 

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/base/check.h"
+#include "core/base/enum_table.h"
 #include "core/base/format.h"
 #include "core/image/color.h"
 
@@ -12,16 +13,10 @@ namespace nrlab {
 
 namespace {
 
-struct OperatorName {
-  ToneMapOperator op;
-  const char* name;
-};
-constexpr OperatorName kOperators[] = {
-    {ToneMapOperator::Clamp, "clamp"},
-    {ToneMapOperator::Reinhard, "reinhard"},
-    {ToneMapOperator::ReinhardRgb, "reinhard_rgb"},
-    {ToneMapOperator::Aces, "aces"},
-};
+constexpr EnumTable<ToneMapOperator, 4> kOperators{{{{ToneMapOperator::Clamp, "clamp"},
+                                                     {ToneMapOperator::Reinhard, "reinhard"},
+                                                     {ToneMapOperator::ReinhardRgb, "reinhard_rgb"},
+                                                     {ToneMapOperator::Aces, "aces"}}}};
 
 /// Exposure beyond +-64 stops is a typo, not a choice: 2^64 already turns the faintest
 /// representable radiance into white. The bound also keeps 2^ev * FLT_MAX finite in double.
@@ -70,25 +65,18 @@ Image map_image(const Image& linear, const ToneMapOptions& options, bool encode)
 }  // namespace
 
 std::string_view to_string(ToneMapOperator op) {
-  for (const OperatorName& o : kOperators)
-    if (o.op == op) return o.name;
-  return "?";
+  return kOperators.name(op);
 }
 
 const std::vector<std::string>& tonemap_operator_names() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> n;
-    for (const OperatorName& o : kOperators) n.emplace_back(o.name);
-    return n;
-  }();
+  static const std::vector<std::string> names = kOperators.names();
   return names;
 }
 
 ToneMapOperator tonemap_operator_from_name(std::string_view name) {
-  for (const OperatorName& o : kOperators)
-    if (o.name == name) return o.op;
-  NR_CHECK_MSG(false, "unknown tone mapping operator '{}'", name);
-  return ToneMapOperator::Clamp;
+  const std::optional<ToneMapOperator> op = kOperators.find(name);
+  NR_CHECK_MSG(op.has_value(), "unknown tone mapping operator '{}'", name);
+  return *op;
 }
 
 ToneMapOptions ToneMapOptions::from_config(const Config& cfg) {
@@ -97,8 +85,7 @@ ToneMapOptions ToneMapOptions::from_config(const Config& cfg) {
   if (!std::isfinite(options.exposure) || std::abs(options.exposure) > kMaxExposureStops)
     cfg.fail("exposure", format("exposure must be a finite number of stops in [-{}, {}], got {}",
                                 kMaxExposureStops, kMaxExposureStops, options.exposure));
-  options.op = tonemap_operator_from_name(cfg.get_choice(
-      "tonemap", std::string(nrlab::to_string(options.op)), tonemap_operator_names()));
+  options.op = read_enum(cfg, "tonemap", options.op, kOperators);
   return options;
 }
 

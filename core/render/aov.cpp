@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "core/accel/embree_scene.h"
+#include "core/base/enum_table.h"
 #include "core/base/format.h"
 #include "core/base/strings.h"
 #include "core/config/config.h"
@@ -12,25 +13,32 @@
 
 namespace nrlab {
 
+namespace {
+constexpr EnumTable<Aov, 5> kAovs{{{{Aov::Albedo, "albedo"},
+                                    {Aov::Normal, "normal"},
+                                    {Aov::Depth, "depth"},
+                                    {Aov::Position, "position"},
+                                    {Aov::MaterialId, "material_id"}}}};
+}  // namespace
+
 const std::vector<std::string>& aov_names() {
-  static const std::vector<std::string> names = {"albedo", "normal", "depth", "position",
-                                                 "material_id"};
+  static const std::vector<std::string> names = kAovs.names();
   return names;
 }
 
 std::string to_string(Aov aov) {
-  return aov_names()[static_cast<size_t>(aov)];
+  return std::string(kAovs.name(aov));
 }
 
 std::vector<Aov> parse_aovs(const Config& cfg, std::string_view key) {
   std::vector<Aov> out;
   for (const Config& item : cfg.sequence(key)) {
     std::string name = item.as<std::string>();
-    auto it = std::find(aov_names().begin(), aov_names().end(), name);
-    if (it == aov_names().end())
+    const std::optional<Aov> found = kAovs.find(name);
+    if (!found)
       item.fail(format("unknown AOV '{}'{}; known: {}", name, did_you_mean(name, aov_names()),
                        join(aov_names(), ", ")));
-    Aov aov = static_cast<Aov>(it - aov_names().begin());
+    const Aov aov = *found;
     if (std::find(out.begin(), out.end(), aov) != out.end())
       item.fail(format("AOV '{}' is listed twice", name));
     out.push_back(aov);

@@ -211,12 +211,10 @@ void add_light(Context& ctx, int node_index, int light_index, const Transform& w
   // Lights sit at the node's origin and shine down its local -z.
   l.position = world.point(Vec3f(0.f));
   l.direction = normalize(world.vector(Vec3f(0, 0, -1)));
-  if (gl.type == "point") {
-    l.type = Light::Type::Point;
-  } else if (gl.type == "directional") {
-    l.type = Light::Type::Directional;
-  } else if (gl.type == "spot") {
-    l.type = Light::Type::Spot;
+  const std::optional<Light::Type> type = kLightTypes.find(gl.type);
+  if (!type) ctx.fail(format("{}: unknown light type '{}'", what, gl.type));
+  l.type = *type;
+  if (l.type == Light::Type::Spot) {
     const double inner = gl.spot.innerConeAngle, outer = gl.spot.outerConeAngle;
     // The schema wants inner < outer; Blender writes inner == outer for a zero blend.
     if (!(inner >= 0) || !(outer > 0) || !(inner <= outer) || !(outer <= kPiOver2 + 1e-6))
@@ -225,8 +223,6 @@ void add_light(Context& ctx, int node_index, int light_index, const Transform& w
           what, inner, outer));
     l.inner_cone_deg = degrees(static_cast<float>(inner));
     l.outer_cone_deg = degrees(static_cast<float>(outer));
-  } else {
-    ctx.fail(format("{}: unknown light type '{}'", what, gl.type));
   }
   if (gl.range > 0)
     ctx.warn_once(

@@ -59,25 +59,12 @@ constexpr ConductorPreset kConductorPresets[] = {
     {"aluminium", {1.657f, 0.880f, 0.521f}, {9.224f, 6.270f, 4.837f}},
 };
 
-MaterialType parse_material_type(const Config& cfg) {
-  std::string t = cfg.get_choice(
-      "type", "diffuse",
-      {"diffuse", "phong", "blinn_phong", "conductor", "dielectric", "mirror", "pbr"});
-  if (t == "diffuse") return MaterialType::Diffuse;
-  if (t == "phong") return MaterialType::Phong;
-  if (t == "blinn_phong") return MaterialType::BlinnPhong;
-  if (t == "conductor") return MaterialType::Conductor;
-  if (t == "dielectric") return MaterialType::Dielectric;
-  if (t == "mirror") return MaterialType::Mirror;
-  return MaterialType::Pbr;
-}
-
 }  // namespace
 
 Material parse_material(const Config& cfg, const SceneNames& names) {
   Material m;
   m.name = cfg.get<std::string>("name", "");
-  m.type = parse_material_type(cfg);
+  m.type = read_enum(cfg, "type", MaterialType::Diffuse, kMaterialTypes);
 
   // Keys every material type has.
   m.emission = get_color(cfg, "emission", Rgb(0.f));

@@ -8,35 +8,11 @@
 namespace nrlab {
 
 std::string to_string(MaterialType t) {
-  switch (t) {
-    case MaterialType::Diffuse:
-      return "diffuse";
-    case MaterialType::Phong:
-      return "phong";
-    case MaterialType::BlinnPhong:
-      return "blinn_phong";
-    case MaterialType::Conductor:
-      return "conductor";
-    case MaterialType::Dielectric:
-      return "dielectric";
-    case MaterialType::Mirror:
-      return "mirror";
-    case MaterialType::Pbr:
-      return "pbr";
-  }
-  return "?";
+  return std::string(kMaterialTypes.name(t));
 }
 
 std::string to_string(Light::Type t) {
-  switch (t) {
-    case Light::Type::Point:
-      return "point";
-    case Light::Type::Spot:
-      return "spot";
-    case Light::Type::Directional:
-      return "directional";
-  }
-  return "?";
+  return std::string(kLightTypes.name(t));
 }
 
 bool Material::is_emissive() const {

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "core/base/enum_table.h"
 #include "core/image/image.h"
 #include "core/math/bounds.h"
 #include "core/math/matrix.h"
@@ -57,6 +58,16 @@ enum class MaterialType {
   Mirror,      ///< perfect specular reflector tinted by base_color
   Pbr,         ///< glTF metallic-roughness (diffuse + GGX specular, metallic blend, transmission)
 };
+
+/// Material types by the names scene files use.
+inline constexpr EnumTable<MaterialType, 7> kMaterialTypes{
+    {{{MaterialType::Diffuse, "diffuse"},
+      {MaterialType::Phong, "phong"},
+      {MaterialType::BlinnPhong, "blinn_phong"},
+      {MaterialType::Conductor, "conductor"},
+      {MaterialType::Dielectric, "dielectric"},
+      {MaterialType::Mirror, "mirror"},
+      {MaterialType::Pbr, "pbr"}}}};
 
 std::string to_string(MaterialType t);
 
@@ -168,6 +179,12 @@ struct Light {
   float inner_cone_deg = 0.f;   ///< spot: full intensity inside this half-angle
   float outer_cone_deg = 45.f;  ///< spot: zero outside this half-angle
 };
+
+/// Punctual light types by the names scene files (and glTF's KHR_lights_punctual) use.
+inline constexpr EnumTable<Light::Type, 3> kLightTypes{
+    {{{Light::Type::Point, "point"},
+      {Light::Type::Spot, "spot"},
+      {Light::Type::Directional, "directional"}}}};
 
 std::string to_string(Light::Type t);
 

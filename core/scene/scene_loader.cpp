@@ -12,6 +12,7 @@
 #include "core/scene/obj_loader.h"
 #include "core/scene/primitives.h"
 #include "core/scene/scene_config.h"
+#include "core/scene/shapes.h"
 
 namespace nrlab {
 
@@ -158,80 +159,11 @@ int resolve_material(const Config& o, Scene& scene, const detail::SceneNames& na
   return it->second;
 }
 
-Mesh make_primitive(const std::string& type, const Config& o) {
-  auto segments = [&](int def) {
-    int s = o.get<int>("segments", def);
-    if (s < 3 || s > 100000) o.fail("segments", "must be in [3, 100000]");
-    return s;
-  };
-  auto positive = [&](std::string_view key, float def) {
-    float v = o.get<float>(key, def);
-    if (!(v > 0) || !std::isfinite(v)) o.fail(key, format("must be positive, got {}", v));
-    return v;
-  };
-  if (type == "sphere") {
-    Vec3f center = o.get<Vec3f>("center", {0, 0, 0});
-    float r = positive("radius", 1.f);
-    int seg = segments(64);
-    int rings = o.get<int>("rings", 32);
-    if (rings < 2 || rings > 100000) o.fail("rings", "must be in [2, 100000]");
-    return make_uv_sphere(center, r, seg, rings);
-  }
-  if (type == "icosphere") {
-    Vec3f center = o.get<Vec3f>("center", {0, 0, 0});
-    float r = positive("radius", 1.f);
-    int sub = o.get<int>("subdivisions", 3);
-    if (sub < 0 || sub > 9) o.fail("subdivisions", "must be in [0, 9]");
-    return make_icosphere(center, r, sub);
-  }
-  if (type == "box") {
-    Vec3f center = o.get<Vec3f>("center", {0, 0, 0});
-    Vec3f size = o.get<Vec3f>("size", {1, 1, 1});
-    if (!(size.x > 0 && size.y > 0 && size.z > 0))
-      o.fail("size", "all three sizes must be positive");
-    return make_box(center, size);
-  }
-  if (type == "quad") {
-    Vec3f center = o.get<Vec3f>("center", {0, 0, 0});
-    Vec3f normal = o.get<Vec3f>("normal", {0, 1, 0});
-    Vec2f size = o.get<Vec2f>("size", {1, 1});
-    Vec3f tangent = o.get<Vec3f>("tangent", {1, 0, 0});
-    if (!(size.x > 0 && size.y > 0)) o.fail("size", "both sizes must be positive");
-    if (length(normal) == 0) o.fail("normal", "must be a non-zero vector");
-    return make_quad(center, normal, size, tangent);
-  }
-  if (type == "disk") {
-    Vec3f center = o.get<Vec3f>("center", {0, 0, 0});
-    Vec3f normal = o.get<Vec3f>("normal", {0, 1, 0});
-    if (length(normal) == 0) o.fail("normal", "must be a non-zero vector");
-    float r = positive("radius", 1.f);
-    return make_disk(center, normal, r, segments(64));
-  }
-  if (type == "cylinder") {
-    Vec3f center = o.get<Vec3f>("center", {0, 0, 0});
-    Vec3f axis = o.get<Vec3f>("axis", {0, 1, 0});
-    if (length(axis) == 0) o.fail("axis", "must be a non-zero vector");
-    float r = positive("radius", 0.5f);
-    float h = positive("height", 1.f);
-    int seg = segments(64);
-    bool caps = o.get<bool>("caps", true);
-    return make_cylinder(center, axis, r, h, seg, caps);
-  }
-  // polygon
-  std::vector<Vec3f> corners;
-  for (const Config& v : o.sequence("vertices")) corners.push_back(v.as<Vec3f>());
-  if (corners.size() < 3) o.fail("vertices", "a polygon needs at least 3 vertices");
-  try {
-    return make_polygon(corners);
-  } catch (const InputError& e) {
-    o.fail("vertices", e.detail());
-  }
-}
-
 void parse_objects(const Config& root, Scene& scene, const detail::SceneNames& names) {
   std::map<std::string, ObjectRecord> records;
-  const std::vector<std::string> kTypes = {"sphere",   "icosphere", "box",  "quad",    "disk",
-                                           "cylinder", "polygon",   "mesh", "instance"};
+  // The registered shapes (sphere, box, ...), plus model files and instances.
+  std::vector<std::string> kTypes = shape_registry().names();
+  kTypes.insert(kTypes.end(), {"mesh", "instance"});
   int index = 0;
   for (const Config& o : root.sequence("objects")) {
     if (!o.is_map()) o.fail("an object must be a map of keys");
@@ -284,7 +216,7 @@ void parse_objects(const Config& root, Scene& scene, const detail::SceneNames& n
                                  scene.instances[i].world_from_object);
       }
     } else {
-      Mesh mesh = make_primitive(type, o);
+      Mesh mesh = shape_registry().get(type).factory(o);
       mesh.name = name;
       mesh.material = resolve_material(o, scene, names);
       if (o.get<bool>("flip_normals", false)) flip_faces(mesh);
@@ -330,15 +262,13 @@ void parse_lights(const Config& root, Scene& scene) {
   for (const Config& l : root.sequence("lights")) {
     if (!l.is_map()) l.fail("a light must be a map of keys");
     Light light;
-    std::string type = l.get_choice("type", "", {"point", "spot", "directional"});
-    if (type.empty()) l.fail("type", "every light needs a type: point, spot or directional");
-    light.name = l.get<std::string>("name", format("{}{}", type, index++));
-    if (type == "point") {
-      light.type = Light::Type::Point;
+    if (!l.has("type")) l.fail("type", "every light needs a type: point, spot or directional");
+    light.type = read_enum(l, "type", Light::Type::Point, kLightTypes);
+    light.name = l.get<std::string>("name", format("{}{}", to_string(light.type), index++));
+    if (light.type == Light::Type::Point) {
       light.position = l.require<Vec3f>("position");
       light.intensity = get_intensity(l, "power", kInv4Pi);  // isotropic: I = P / (4 pi)
-    } else if (type == "spot") {
-      light.type = Light::Type::Spot;
+    } else if (light.type == Light::Type::Spot) {
       light.position = l.require<Vec3f>("position");
       light.direction = get_direction(l, light.position, true);
       light.outer_cone_deg = get_in_range(l, "outer_angle", 30.f, 0.01f, 90.f);
@@ -348,7 +278,6 @@ void parse_lights(const Config& root, Scene& scene) {
       float solid_angle = 2 * kPi * (1 - std::cos(radians(light.outer_cone_deg)));
       light.intensity = get_intensity(l, "power", 1.f / solid_angle);
     } else {
-      light.type = Light::Type::Directional;
       light.direction = get_direction(l, {}, false);
       light.intensity = get_color(l, "irradiance", Rgb(1.f));
     }

@@ -33,7 +33,7 @@ namespace {
 
 CameraPath read_path(const Config& c) {
   CameraPath p;
-  p.kind = CameraPath::parse_kind(c.get_choice("type", "hemisphere", {"sphere", "hemisphere", "spiral"}));
+  p.kind = read_enum(c, "type", CameraPath::Kind::Hemisphere, kCameraPathKinds);
   p.radius = c.get<float>("radius", p.radius);
   if (!(p.radius > 0)) c.fail("radius", "must be > 0");
   p.target = c.get<Vec3f>("target", p.target);
@@ -132,13 +132,13 @@ DatasetJob read_dataset_job(const Config& cfg, const fs::path& out, const std::s
   // The cache key: the resolved config (defaults included), the scene's files, nrlab's version
   // and the revision of the samplers' sequences (a dataset rendered with other random numbers
   // is not the one this build would render).
-  const std::string identity = config_identity(cfg) + "\n--\n" + scene_identity(cfg, job.setup.scene) +
-                               "\n--\n" + build_info().version +
+  const std::string identity = config_identity(cfg) + "\n--\n" +
+                               scene_identity(cfg, job.setup.scene) + "\n--\n" +
+                               build_info().version +
                                format(" samplers r{}", kSamplerSequenceRevision);
   job.hash = format("{:016x}", fnv1a(identity));
-  job.dir = fs::absolute(out.empty() ? job.options.cache / (job.options.name + "-" + job.hash.substr(0, 12))
-                                     : out)
-                .lexically_normal();
+  const fs::path cached = job.options.cache / (job.options.name + "-" + job.hash.substr(0, 12));
+  job.dir = fs::absolute(out.empty() ? cached : out).lexically_normal();
   return job;
 }
 

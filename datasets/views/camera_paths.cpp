@@ -4,17 +4,15 @@
 
 #include "core/base/error.h"
 #include "core/base/format.h"
+#include "core/base/strings.h"
 #include "core/math/frame.h"
 
 namespace nrlab::datasets {
 
 CameraPath::Kind CameraPath::parse_kind(const std::string& name) {
-  if (name == "sphere") return Kind::Sphere;
-  if (name == "hemisphere") return Kind::Hemisphere;
-  if (name == "spiral") return Kind::Spiral;
-  throw InputError(
-      SourceLocation{},
-      format("unknown camera path '{}' (expected sphere, hemisphere or spiral)", name));
+  if (const std::optional<Kind> k = kCameraPathKinds.find(name)) return *k;
+  throw InputError(SourceLocation{}, format("unknown camera path '{}' (expected {})", name,
+                                            join(kCameraPathKinds.names(), ", ")));
 }
 
 std::vector<Transform> CameraPath::poses(int n) const {

@@ -3,6 +3,8 @@
 // instant-ngp datasets do. Poses are world_from_camera in the OpenGL convention.
 #pragma once
 
+#include "core/base/enum_table.h"
+
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -13,6 +15,7 @@ namespace nrlab::datasets {
 
 struct CameraPath {
   enum class Kind { Sphere, Hemisphere, Spiral };
+
   Kind kind = Kind::Hemisphere;
   Vec3f target{0.f};
   float radius = 4.f;
@@ -27,5 +30,11 @@ struct CameraPath {
   std::vector<Transform> poses(int n) const;
   static Kind parse_kind(const std::string& name);  ///< "sphere", "hemisphere", "spiral"
 };
+
+/// Camera path kinds by the names dataset configs use.
+inline constexpr EnumTable<CameraPath::Kind, 3> kCameraPathKinds{
+    {{{CameraPath::Kind::Sphere, "sphere"},
+      {CameraPath::Kind::Hemisphere, "hemisphere"},
+      {CameraPath::Kind::Spiral, "spiral"}}}};
 
 }  // namespace nrlab::datasets

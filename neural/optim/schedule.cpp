@@ -4,16 +4,21 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/base/enum_table.h"
+
 namespace nrlab::neural {
+
+namespace {
+using Kind = LrSchedule::Kind;
+constexpr EnumTable<Kind, 4> kScheduleKinds{{{{Kind::Constant, "constant"},
+                                              {Kind::Exponential, "exponential"},
+                                              {Kind::Step, "step"},
+                                              {Kind::Cosine, "cosine"}}}};
+}  // namespace
 
 LrSchedule LrSchedule::from_config(const Config& cfg, int64_t max_steps) {
   LrSchedule s;
-  const std::string type =
-      cfg.get_choice("type", "constant", {"constant", "exponential", "step", "cosine"});
-  s.kind = type == "exponential" ? Kind::Exponential
-           : type == "step"      ? Kind::Step
-           : type == "cosine"    ? Kind::Cosine
-                                 : Kind::Constant;
+  s.kind = read_enum(cfg, "type", Kind::Constant, kScheduleKinds);
   s.warmup_steps = cfg.get<int64_t>("warmup_steps", 0);
   if (s.warmup_steps < 0) cfg.fail("warmup_steps", "must be >= 0");
   s.warmup_start = cfg.get<double>("warmup_start", 0.0);

@@ -14,12 +14,11 @@
 
 namespace nrlab::testing {
 
-/// Every MaterialType value. to_string() answers "?" past the last enumerator, so a new type
-/// is picked up without editing this list.
+/// Every MaterialType value: the name table scene files are parsed with (a new type must be
+/// added there to be parsed or printed), so a new type is picked up without editing this list.
 inline std::vector<MaterialType> all_material_types() {
   std::vector<MaterialType> types;
-  for (int i = 0; to_string(static_cast<MaterialType>(i)) != "?"; ++i)
-    types.push_back(static_cast<MaterialType>(i));
+  for (const auto& e : kMaterialTypes.entries) types.push_back(e.value);
   return types;
 }
 

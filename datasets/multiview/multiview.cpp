@@ -78,11 +78,13 @@ MultiViewSource MultiViewSource::read(const Config& data, const std::string& eva
 
 void MultiViewSource::prepare() const {
   if (m_dataset_config.empty()) return;
-  run_dataset_job(load_dataset_config(m_dataset_config), {}, m_dataset_config.stem().string());
+  m_prepared =
+      run_dataset_job(load_dataset_config(m_dataset_config), {}, m_dataset_config.stem().string()).dir;
 }
 
 fs::path MultiViewSource::folder() const {
   if (m_dataset_config.empty()) return m_path;
+  if (!m_prepared.empty()) return m_prepared;
   std::optional<fs::path> dir =
       find_cached_dataset(load_dataset_config(m_dataset_config), m_dataset_config.stem().string());
   if (!dir)

@@ -56,6 +56,8 @@ class MultiViewSource {
 
   std::filesystem::path m_path;            ///< data.path
   std::filesystem::path m_dataset_config;  ///< data.dataset
+  /// The folder prepare() rendered or found (so load() does not work out the cache key again).
+  mutable std::filesystem::path m_prepared;
   LoadOptions m_load;
   std::string m_eval_split = "test";
 };

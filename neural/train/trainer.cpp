@@ -88,7 +88,8 @@ TrainerOptions TrainerOptions::read(const Config& cfg, const std::vector<ParamGr
   o.schedule = LrSchedule::from_config(cfg.child("schedule"), o.train.max_steps);
   Config ema_cfg = cfg.child("ema");
   o.ema_decay = ema_cfg.get<double>("decay", o.ema_decay);
-  if (!(o.ema_decay >= 0 && o.ema_decay < 1)) ema_cfg.fail("decay", "must be in [0, 1) (0 = no EMA)");
+  if (!(o.ema_decay >= 0 && o.ema_decay < 1))
+    ema_cfg.fail("decay", "must be in [0, 1) (0 = no EMA)");
   return o;
 }
 
@@ -111,7 +112,6 @@ void Trainer::build(const TrainerOptions& options) {
   for (const auto& g : m_groups) all.insert(all.end(), g.params.begin(), g.params.end());
   m_ema = std::make_unique<Ema>(all, options.ema_decay);
 }
-
 
 bool Trainer::step() {
   const int64_t step = m_state.step++;

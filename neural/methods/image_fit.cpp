@@ -13,12 +13,11 @@
 #include "core/base/fs.h"
 #include "core/base/log.h"
 #include "core/base/parallel.h"
-#include "core/image/color.h"
-#include "core/image/error_map.h"
-#include "core/image/image_io.h"
-#include "core/image/metrics.h"
 #include "core/base/strings.h"
+#include "core/image/color.h"
+#include "core/image/image_io.h"
 #include "core/image/test_pattern.h"
+#include "datasets/eval/view_evaluation.h"
 #include "neural/encoding/encoding.h"
 #include "neural/interop.h"
 #include "neural/loss/loss.h"
@@ -186,21 +185,13 @@ class ImageFit final : public Method {
     }
     // Metrics in display space ([0, 1] sRGB values), the pinned evaluation protocol.
     Image pred_display = to_display_space(pred), ref_display = to_display_space(m_target);
+    // The scores and comparison images every image method reports (datasets/eval).
+    const datasets::ImageScores scores = datasets::score_display_images(pred_display, ref_display);
     EvalOutput out;
-    out.metrics.emplace_back("psnr", psnr(pred_display, ref_display, 1.0));
-    out.metrics.emplace_back("ssim", ssim(pred_display, ref_display));
-    out.metrics.emplace_back("mse", mse(pred_display, ref_display));
-    if (!out_dir.empty()) {
-      WriteOptions raw;
-      raw.ldr_encoding = LdrEncoding::Raw;
-      write_image(out_dir / "reconstruction.png", pred_display, raw);
-      out.files.emplace_back("reconstruction", "reconstruction.png");
-      write_image(out_dir / "reference.png", ref_display, raw);
-      out.files.emplace_back("reference", "reference.png");
-      ErrorMap em = nrlab::error_map(pred_display, ref_display);
-      write_image(out_dir / "error_map.png", em.image);  // a linear-RGB colour map
-      out.files.emplace_back("error_map", "error_map.png");
-    }
+    out.metrics.emplace_back("psnr", scores.psnr);
+    if (std::isfinite(scores.ssim)) out.metrics.emplace_back("ssim", scores.ssim);
+    out.metrics.emplace_back("mse", scores.mse);
+    if (!out_dir.empty()) out.files = datasets::write_comparison(out_dir, pred_display, ref_display);
     return out;
   }
 

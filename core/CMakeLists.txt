@@ -36,6 +36,3 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/lights/area_light.cpp
                             ${CMAKE_CURRENT_SOURCE_DIR}/bsdf/material_bxdfs.cpp
                             ${CMAKE_CURRENT_SOURCE_DIR}/render/integrators/path.cpp PROPERTIES
   COMPILE_OPTIONS -ffp-contract=off)
-# The report finds scripts/report/figures.py in the source tree it was built from.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/experiment/report.cpp PROPERTIES
-  COMPILE_DEFINITIONS "NRLAB_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"")

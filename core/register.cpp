@@ -2,7 +2,9 @@
 
 #include <mutex>
 
+#include "core/experiment/job_kind.h"
 #include "core/render/integrator.h"
+#include "core/render/render_job.h"
 #include "core/sampling/sampler.h"
 
 namespace nrlab {
@@ -13,6 +15,7 @@ void register_core() {
     register_path_integrators(integrator_registry());
     register_aov_integrators(integrator_registry());
     register_builtin_samplers(sampler_registry());
+    register_render_job_kind(job_kinds());
   });
 }
 

@@ -7,6 +7,7 @@
 #include "neural/loss/loss.h"
 #include "neural/optim/optimizer.h"
 #include "neural/train/method.h"
+#include "neural/train/train_job.h"
 
 namespace nrlab::neural {
 
@@ -20,6 +21,7 @@ void register_neural() {
     register_sgd_optimizer(optimizers());
     register_image_fit_method(methods());
     register_nerf_method(methods());
+    register_train_job_kind(job_kinds());
   });
 }
 

@@ -7,6 +7,7 @@
 #include "core/base/fs.h"
 #include "core/base/strings.h"
 #include "core/config/config.h"
+#include "core/experiment/job_kind.h"
 #include "core/experiment/sweep_runner.h"
 
 namespace nrlab {
@@ -53,7 +54,7 @@ std::string csv_field(const Json& v) {
 
 std::vector<Json> collect_results(const fs::path& sweep_dir) {
   const Json plan = load_plan(sweep_dir);
-  const std::string command = plan.at("command").as_string();
+  const JobKind kind = job_kind(plan.at("command").as_string());
   std::vector<Json> rows;
   for (const Json& run : plan.at("runs").as_array()) {
     const std::string name = run.at("name").as_string();
@@ -73,18 +74,11 @@ std::vector<Json> collect_results(const fs::path& sweep_dir) {
       if (const Json* m = summary.find("metrics"))
         for (const auto& [k, v] : m->as_object())
           if (v.is_number() && k != "relmse_eps") row.set("metric." + k, v);
-      if (command == "render") {
-        if (const Json* r = summary.find("render")) {
-          row.set("time_seconds", r->at("render_seconds"));
-          row.set("spp", r->at("spp"));
-        }
-      } else {
-        if (const Json* t = summary.find("train_seconds")) row.set("time_seconds", *t);
-        if (const Json* s = summary.find("steps")) row.set("steps", *s);
-        if (const Json* p = summary.find("parameters")) row.set("parameters", *p);
-        if (const Json* b = summary.find("parameter_bytes"))
-          row.set("parameter_mib", b->as_number() / (1024.0 * 1024.0));
-      }
+      // The job kind's time and summary fields; what a failed run did not write stays empty.
+      if (const Json* t = find_summary_value(summary, kind.time_key); t && t->is_number())
+        row.set("time_seconds", *t);
+      for (const SummaryField& f : kind.summary_fields)
+        if (Json v = summary_field_value(summary, f); !v.is_null()) row.set(f.column, v);
       row.set("wall_seconds", summary.at("wall_seconds"));
     } else if (rec) {
       row.set("wall_seconds", rec->wall_seconds);
@@ -105,7 +99,8 @@ std::vector<Json> collect_results(const fs::path& sweep_dir) {
 }
 
 std::vector<std::string> result_columns(const std::vector<Json>& rows,
-                                        const std::vector<std::string>& axis_keys) {
+                                        const std::vector<std::string>& axis_keys,
+                                        const JobKind& kind) {
   std::vector<std::string> cols = {"run", "status"};
   cols.insert(cols.end(), axis_keys.begin(), axis_keys.end());
   auto add = [&](const std::string& c) {
@@ -117,8 +112,10 @@ std::vector<std::string> result_columns(const std::vector<Json>& rows,
   for (const Json& r : rows)
     for (const auto& [k, v] : r.as_object())
       if (k.rfind("metric.", 0) == 0) add(k);
-  for (const char* c : {"time_seconds", "wall_seconds", "peak_memory_mib", "parameters",
-                        "parameter_mib", "steps", "spp", "attempts", "executor", "error"})
+  std::vector<std::string> rest = {"time_seconds", "wall_seconds", "peak_memory_mib"};
+  for (const SummaryField& f : kind.summary_fields) rest.push_back(f.column);
+  rest.insert(rest.end(), {"attempts", "executor", "error"});
+  for (const std::string& c : rest)
     for (const Json& r : rows)
       if (r.find(c)) {
         add(c);
@@ -132,7 +129,8 @@ std::vector<Json> write_results(const fs::path& sweep_dir) {
   std::vector<std::string> axis_keys;
   for (const Json& k : plan.at("axis_keys").as_array()) axis_keys.push_back(k.as_string());
   std::vector<Json> rows = collect_results(sweep_dir);
-  const std::vector<std::string> cols = result_columns(rows, axis_keys);
+  const std::vector<std::string> cols =
+      result_columns(rows, axis_keys, job_kind(plan.at("command").as_string()));
   std::string csv = join(cols, ",") + "\n";
   std::string jsonl;
   for (const Json& r : rows) {

@@ -17,6 +17,7 @@
 #include "core/base/parallel.h"
 #include "core/base/stats.h"
 #include "core/base/strings.h"
+#include "core/experiment/job_kind.h"
 #include "core/experiment/results.h"
 #include "core/experiment/slurm_executor.h"
 #include "core/run/run_dir.h"
@@ -363,8 +364,9 @@ std::vector<std::string> detail::run_argv(const Json& plan, const Json& run, con
   for (const Json& o : run.at("overrides").as_array()) argv.push_back(o.as_string());
   argv.insert(argv.end(), {"--out", (dir / "runs" / run.at("name").as_string()).string(),
                            "--threads", std::to_string(threads)});
-  // Training runs draw no progress bar into their log.
-  if (plan.at("command").as_string() == "train") argv.push_back("train.progress=false");
+  // What the job kind adds to every sweep run (so that its log holds no progress bar).
+  for (const std::string& o : job_kind(plan.at("command").as_string()).sweep_overrides)
+    argv.push_back(o);
   return argv;
 }
 

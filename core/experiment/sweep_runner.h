@@ -1,6 +1,7 @@
 // Running a sweep: the sweep folder, one run as a child process, the local executor, and the
-// Slurm executor (slurm_executor.cpp). Every run is an ordinary `nrlab render|train` run
-// directory under SWEEP/runs/; the executors only decide where and when it runs.
+// Slurm executor (slurm_executor.cpp). Every run is an ordinary run directory of its job kind
+// (`nrlab render`, `nrlab train`, ...: core/experiment/job_kind.h) under SWEEP/runs/; the
+// executors only decide where and when it runs.
 //
 // Sweep folder:
 //   spec.yaml            the resolved spec
@@ -32,7 +33,7 @@ struct SweepOptions {
 };
 
 /// Checks one run's config without running it (unknown keys, bad values, missing files):
-/// the CLI passes the render and train commands' own checks. Throws ConfigError / InputError.
+/// the CLI passes the job kind's own check. Throws ConfigError / InputError.
 using RunValidator = std::function<void(const std::string& command,
                                         const std::filesystem::path& base,
                                         const std::vector<std::string>& overrides)>;
@@ -98,7 +99,8 @@ namespace detail {
 /// Set by the sweep's SIGINT/SIGTERM handler (tests may set it to simulate Ctrl-C).
 extern volatile std::sig_atomic_t g_sweep_interrupted;
 
-/// The argv of a run (the nrlab binary first).
+/// The argv of a run (the nrlab binary first): the plan's command and base, the run's
+/// overrides, its folder and threads, then the job kind's sweep overrides.
 std::vector<std::string> run_argv(const Json& plan, const Json& run,
                                   const std::filesystem::path& sweep_dir, int threads);
 }  // namespace detail

@@ -6,6 +6,7 @@
 #include "core/base/error.h"
 #include "core/base/format.h"
 #include "core/base/strings.h"
+#include "core/experiment/job_kind.h"
 #include "core/sampling/pcg32.h"
 
 namespace nrlab {
@@ -185,7 +186,10 @@ SweepSpec load_sweep_spec(const fs::path& file, const std::vector<std::string>& 
   s.name = cfg.get<std::string>("name", file.stem().string());
   if (s.name.empty() || s.name.find('/') != std::string::npos)
     cfg.fail("name", "must be a non-empty name without '/'");
-  s.command = cfg.get_choice("command", "", {"render", "train"});
+  // The job kind runs every point and supplies the defaults below; an unknown one lists the
+  // registered kinds.
+  s.command = cfg.require<std::string>("command");
+  const JobKind job = job_kind(s.command, cfg.where("command"), cfg.path_of("command"));
   s.base = fs::absolute(cfg.require_path("base")).lexically_normal();
   if (!fs::is_regular_file(s.base))
     cfg.fail("base", format("the base config '{}' does not exist", s.base.string()));
@@ -218,7 +222,7 @@ SweepSpec load_sweep_spec(const fs::path& file, const std::vector<std::string>& 
 
   s.repeats = cfg.get<int>("repeats", 1);
   if (s.repeats < 1 || s.repeats > 1000) cfg.fail("repeats", "must be in [1, 1000]");
-  s.seed_key = cfg.get<std::string>("seed_key", s.command == "render" ? "sampler.seed" : "seed");
+  s.seed_key = cfg.get<std::string>("seed_key", job.seed_key);
   s.seed_start = cfg.get<int64_t>("seed_start", 0);
   if (s.repeats > 1 &&
       std::find(s.axis_keys.begin(), s.axis_keys.end(), s.seed_key) != s.axis_keys.end())
@@ -240,9 +244,9 @@ SweepSpec load_sweep_spec(const fs::path& file, const std::vector<std::string>& 
   s.resources.sbatch_args = slurm.get<std::vector<std::string>>("sbatch_args", {});
 
   Config report = cfg.child("report");
-  s.report.metric = report.get<std::string>("metric", s.command == "render" ? "rmse" : "psnr");
+  s.report.metric = report.get<std::string>("metric", job.metric);
   s.report.higher_is_better =
-      report.get_choice("better", s.command == "render" ? "lower" : "higher",
+      report.get_choice("better", job.higher_is_better ? "higher" : "lower",
                         {"lower", "higher"}) == "higher";
   cfg.check_unused();
   s.yaml = cfg.to_yaml();

@@ -1,7 +1,7 @@
 // Sweep specs (configs/sweeps/*.yaml, schema "sweep", keys in configs/README.md): a base config
 // plus axes, expanded into a plan of ordinary runs.
 //
-//   command: render                      # or train: which nrlab command runs each point
+//   command: render                      # the job kind (core/experiment/job_kind.h) of every run
 //   base: ../render/cornell_box.yaml     # relative to the spec
 //   set: {film.resolution: [128, 128]}   # overrides of every run
 //   axes:                                # combined as a cartesian product, in order
@@ -59,7 +59,7 @@ struct SweepReportSpec {
 struct SweepSpec {
   std::filesystem::path file;        ///< the spec file (absolute)
   std::string name;
-  std::string command;               ///< "render" or "train"
+  std::string command;               ///< a registered job kind: `nrlab COMMAND` runs each point
   std::filesystem::path base;        ///< the base config (absolute)
   std::vector<Assignment> set;
   std::optional<SweepReference> reference;
@@ -74,8 +74,10 @@ struct SweepSpec {
   std::string yaml;                  ///< the spec as resolved (for the sweep folder and reports)
 };
 
-/// Loads and checks a sweep spec. ConfigError (file, line, key) for unknown keys, an empty axis,
-/// zipped axes of different lengths, a key varied twice, a bad random distribution.
+/// Loads and checks a sweep spec. ConfigError (file, line, key) for unknown keys, a command that
+/// is no registered job kind, an empty axis, zipped axes of different lengths, a key varied
+/// twice, a bad random distribution. The seed key and the report's metric default to the job
+/// kind's.
 SweepSpec load_sweep_spec(const std::filesystem::path& file,
                           const std::vector<std::string>& overrides = {});
 

@@ -295,4 +295,21 @@ void check_render_config(const Config& cfg) {
   render_job(cfg, {}, "", true);
 }
 
+void register_render_job_kind(JobKindRegistry& registry) {
+  registry.add("render", "path-trace an image (nrlab render)", [] {
+    JobKind k;
+    k.name = "render";
+    k.schema = "render";
+    k.time_key = "render.render_seconds";
+    k.time_label = "render time";
+    k.metric = "rmse";
+    k.higher_is_better = false;
+    k.seed_key = "sampler.seed";
+    k.summary_fields = {{"spp", "render.spp"}};
+    k.run_facts = {"render.integrator", "render.sampler"};
+    k.check = check_render_config;
+    return k;
+  });
+}
+
 }  // namespace nrlab

@@ -14,6 +14,7 @@
 #include "core/camera/camera.h"
 #include "core/camera/filter.h"
 #include "core/config/config.h"
+#include "core/experiment/job_kind.h"
 #include "core/image/tonemap.h"
 #include "core/render/integrator.h"
 #include "core/render/renderer.h"
@@ -65,5 +66,9 @@ RenderJobResult run_render_job(const Config& config, const std::filesystem::path
 /// scene, the camera) without rendering or writing anything; `metrics.reference` need not exist
 /// yet (a sweep's reference is rendered later). Throws ConfigError / InputError.
 void check_render_config(const Config& config);
+
+/// Adds the job kind "render" (what sweeps and reports read about this job: schema, render
+/// time, RMSE against the reference, the sampler's seed, spp, check_render_config()).
+void register_render_job_kind(JobKindRegistry& registry);
 
 }  // namespace nrlab

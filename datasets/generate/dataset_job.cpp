@@ -290,6 +290,27 @@ DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const s
     info.set("provenance", provenance());
     write_file_atomic(tmp / "config.yaml", cfg.to_yaml());
     write_file_atomic(tmp / "dataset.json", info.dump(2) + "\n");
+    // summary.json, as every run folder has one (what sweeps and reports read): the render
+    // time, and the noise ceiling as the dataset's metrics. The folder appears complete or not
+    // at all (the rename below), so it is written last inside it.
+    Json summary = make_summary("dataset", "ok", wall.seconds());
+    Json d = Json::object();
+    d.set("name", o.name);
+    d.set("hash", hash);
+    d.set("views", total);
+    d.set("spp", setup.sampler->samples_per_pixel());
+    d.set("integrator", setup.integrator->to_string());
+    d.set("sampler", setup.sampler->to_string());
+    d.set("render_seconds", render_seconds);
+    summary.set("dataset", d);
+    if (const Json* nc = info.find("noise_ceiling")) {
+      Json metrics = Json::object();
+      const double ceiling = nc->at("psnr_srgb").as_number();
+      if (std::isfinite(ceiling)) metrics.set("noise_ceiling_psnr_srgb", ceiling);
+      metrics.set("noise_ceiling_rmse", nc->at("rmse"));
+      summary.set("metrics", metrics);
+    }
+    write_file_atomic(tmp / "summary.json", summary.dump(2) + "\n");
   } catch (...) {
     fs::remove_all(tmp, ec);
     throw;
@@ -298,6 +319,23 @@ DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const s
   fs::create_directories(dir.parent_path());
   fs::rename(tmp, dir);
   return {dir, false, info};
+}
+
+void register_dataset_job_kind(JobKindRegistry& registry) {
+  registry.add("dataset", "render a multi-view dataset (nrlab dataset)", [] {
+    JobKind k;
+    k.name = "dataset";
+    k.schema = "render";  // a dataset config is a render config with a `dataset:` section
+    k.time_key = "dataset.render_seconds";
+    k.time_label = "render time";
+    k.metric = "noise_ceiling_psnr_srgb";
+    k.higher_is_better = true;
+    k.seed_key = "sampler.seed";
+    k.summary_fields = {{"spp", "dataset.spp"}, {"views", "dataset.views"}};
+    k.run_facts = {"dataset.integrator", "dataset.sampler"};
+    k.check = check_dataset_config;
+    return k;
+  });
 }
 
 }  // namespace nrlab::datasets

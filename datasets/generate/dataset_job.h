@@ -15,6 +15,7 @@
 
 #include "core/base/json.h"
 #include "core/config/config.h"
+#include "core/experiment/job_kind.h"
 #include "core/render/aov.h"
 #include "core/render/render_job.h"
 #include "datasets/views/camera_paths.h"
@@ -61,6 +62,11 @@ DatasetJob read_dataset_job(const Config& cfg, const std::filesystem::path& out,
 
 /// Checks a dataset config as read_dataset_job() does, without rendering or writing anything.
 void check_dataset_config(const Config& cfg);
+
+/// Adds the job kind "dataset" (what sweeps and reports read about this job: a render config,
+/// the views' render time, the noise ceiling's PSNR as the metric, the sampler's seed, spp and
+/// views, check_dataset_config()).
+void register_dataset_job_kind(JobKindRegistry& registry);
 
 struct DatasetJobResult {
   std::filesystem::path dir;  ///< the dataset folder

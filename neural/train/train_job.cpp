@@ -167,6 +167,29 @@ void check_train_config(const Config& cfg) {
   read_train_job(cfg, "check");
 }
 
+void register_train_job_kind(JobKindRegistry& registry) {
+  registry.add("train", "train a method (nrlab train)", [] {
+    JobKind k;
+    k.name = "train";
+    k.schema = "train";
+    k.time_key = "train_seconds";
+    k.time_label = "training time";
+    k.metric = "psnr";
+    k.higher_is_better = true;
+    k.seed_key = "seed";
+    k.summary_fields = {{"parameters", "parameters"},
+                        {"parameter_mib", "parameter_bytes", 1.0 / (1024.0 * 1024.0)},
+                        {"steps", "steps"}};
+    k.sweep_overrides = {"train.progress=false"};
+    k.run_facts = {"method", "optimizer", "schedule"};
+    k.evaluations_heading = "Evaluations during training";
+    k.cost_columns = {"parameter_mib"};
+    k.pareto_columns = {"parameter_mib", "peak_memory_mib"};
+    k.check = check_train_config;
+    return k;
+  });
+}
+
 TrainJobResult resume_train_job(const fs::path& run_dir, const std::vector<std::string>& overrides) {
   Stopwatch wall;
   reset_stats();

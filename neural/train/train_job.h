@@ -7,6 +7,7 @@
 
 #include "core/base/json.h"
 #include "core/config/config.h"
+#include "core/experiment/job_kind.h"
 
 namespace nrlab::neural {
 
@@ -25,6 +26,11 @@ TrainJobResult run_train_job(const Config& cfg, const std::filesystem::path& out
 /// source, the model's config) without building a model, loading or rendering data, writing
 /// anything or changing global state (thread counts, seeds). Throws ConfigError / InputError.
 void check_train_config(const Config& cfg);
+
+/// Adds the job kind "train" (what sweeps and reports read about this job: schema, training
+/// time, PSNR, the run's seed, steps and model size, no progress bar in sweep logs, the
+/// evaluations table, check_train_config()).
+void register_train_job_kind(JobKindRegistry& registry);
 
 /// Continues the run in `run_dir` from its newest checkpoint, with its config.yaml plus
 /// `overrides` (e.g. train.max_steps=2000). metrics.jsonl keeps the lines up to the checkpoint.

@@ -4,6 +4,7 @@
 
 #include "core/base/format.h"
 #include "core/base/json.h"
+#include "core/experiment/job_kind.h"
 #include "core/register.h"
 #include "core/render/effects.h"
 #include "core/scene/load.h"
@@ -57,6 +58,7 @@ Json scene_info_json(const Scene& scene) {
 std::vector<ComponentFamily> all_components() {
   std::vector<ComponentFamily> out = core_components();
   for (ComponentFamily& f : neural::neural_components()) out.push_back(std::move(f));
+  out.push_back(describe_family(job_kinds()));
   out.push_back(describe_family(commands()));
   return out;
 }
@@ -132,7 +134,7 @@ void register_info_command(CommandRegistry& r) {
     c.usage =
         "Usage: nrlab info [SCENE] [--json]\n\n"
         "Without SCENE: every registered component by family (integrators, samplers, methods,\n"
-        "encodings, losses, optimizers, commands) with one line each.\n"
+        "encodings, losses, optimizers, job kinds, commands) with one line each.\n"
         "SCENE is builtin:NAME, a scene file (.yaml), or a model (.gltf, .glb, .obj).\n"
         "Prints triangles, meshes and instances, materials by type, textures, lights by kind,\n"
         "the environment, the world-space bounds, the cameras, and the light-transport effects\n"

@@ -7,12 +7,13 @@
 #include "core/base/error.h"
 #include "core/base/format.h"
 #include "core/base/parallel.h"
+#include "core/base/strings.h"
 #include "core/config/config.h"
+#include "core/experiment/job_kind.h"
 #include "core/experiment/report.h"
 #include "core/experiment/sweep_runner.h"
-#include "core/render/render_job.h"
-#include "neural/train/train_job.h"
 #include "scripts/cli/cli.h"
+#include "scripts/cli/report_tools.h"
 
 namespace nrlab::cli {
 
@@ -27,15 +28,15 @@ int parse_int_option(const std::string& name, const std::string& value, int min)
   return n;
 }
 
-/// The render and train commands' own checks, for every run of a sweep before it starts.
+/// The job kind's own check, for every run of a sweep before it starts: the run's config as
+/// the run will read it (the sweep's overrides, then the kind's own sweep overrides).
 void validate_run(const std::string& command, const std::filesystem::path& base,
                   const std::vector<std::string>& overrides) {
-  Config cfg = Config::load(base, command);
+  const JobKind kind = job_kind(command);
+  Config cfg = Config::load(base, kind.schema);
   cfg.apply_overrides(overrides);
-  if (command == "render")
-    check_render_config(cfg);
-  else
-    neural::check_train_config(cfg);
+  cfg.apply_overrides(kind.sweep_overrides);
+  kind.check(cfg);
 }
 
 int run_task(const Args& args, const std::string& task) {
@@ -90,9 +91,15 @@ int run_report_command(const Args& args) {
   args.check_options_used();
   if (args.positionals.size() != 1 || !args.overrides.empty())
     throw ConfigError({"command line"}, "", "usage: nrlab report DIR [--out REPORT_DIR]");
-  ReportResult r = write_report(args.positionals[0], args.out);
+  const ReportOptions options = report_options();
+  ReportResult r = write_report(args.positionals[0], options, args.out);
   std::printf("report   %s\n", r.index.string().c_str());
   for (const auto& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
+  for (const auto& w : r.warnings)
+    if (w.rfind("figures skipped", 0) == 0) {
+      std::printf("  (set NRLAB_FIGURES_SCRIPT to scripts/report/figures.py to draw them)\n");
+      break;
+    }
   return 0;
 }
 
@@ -107,7 +114,9 @@ void register_sweep_command(CommandRegistry& r) {
         "       nrlab sweep --task INDEX|reference [--threads N] SWEEP_DIR\n\n"
         "Runs every point of the sweep SPEC (configs/sweeps/*.yaml; keys in configs/README.md,\n"
         "\"Sweep specs\") as an ordinary run folder under DIR/runs/ (default DIR:\n"
-        "runs/sweep/<name>). Every run's config is checked before anything runs. Running the\n"
+        "runs/sweep/<name>) of the spec's job kind (`command`: " +
+        join(job_kinds().names(), ", ") +
+        ").\nEvery run's config is checked before anything runs. Running the\n"
         "same command again resumes: finished runs are skipped, unfinished ones restarted.\n"
         "  --executor local  up to --jobs runs at a time (default: cores / threads per run),\n"
         "                    threads per run from resources.threads or cores / jobs\n"
@@ -134,7 +143,9 @@ void register_sweep_command(CommandRegistry& r) {
         "metrics.jsonl, for a sweep the Pareto front of accuracy against time and tables\n"
         "sorted by the metric (mean +- standard deviation over repeats), and reference |\n"
         "result | error map with zoomed crops for image outputs. Figures (matplotlib, via\n"
-        "scripts/report/figures.py) are also saved as PNG, PDF and SVG for papers.\n";
+        "scripts/report/figures.py) are also saved as PNG, PDF and SVG for papers.\n"
+        "  NRLAB_FIGURES_SCRIPT  the figure script (default: the source tree's)\n"
+        "  NRLAB_PYTHON          its interpreter (default: /usr/bin/python3)\n";
     c.run = run_report_command;
     return c;
   });

@@ -2,7 +2,7 @@
 // every file is there, the transforms hold each camera's pose (looking at the target, OpenGL
 // convention) and intrinsics, PNGs carry coverage as alpha, the noise ceiling is measured, the
 // same config is found in the cache, a changed one is not, bad input fails before rendering,
-// and every key read is documented.
+// every key read is documented, and summary.json holds what a sweep of datasets reads.
 // nrlab-test-labels: integration
 #include "core/base/error.h"
 #include "core/base/json.h"
@@ -78,6 +78,17 @@ TEST(DatasetJob, WritesTheBlenderFormatAndCaches) {
   const Json nc = r.info.at("noise_ceiling");
   EXPECT_GT(nc.at("psnr_srgb").as_number(), 10);
   EXPECT_LT(nc.at("psnr_srgb").as_number(), 80) << "two independent renders differ";
+  // summary.json, as every run folder has (what a sweep of datasets reads): the render time,
+  // spp and views, and the noise ceiling as the metric.
+  const Json summary = Json::parse_file((r.dir / "summary.json").string());
+  EXPECT_EQ(summary.at("command").as_string(), "dataset");
+  EXPECT_EQ(summary.at("status").as_string(), "ok");
+  EXPECT_EQ(summary.at("dataset").at("render_seconds").as_number(),
+            r.info.at("render_seconds").as_number());
+  EXPECT_EQ(summary.at("dataset").at("spp").as_number(), 4);
+  EXPECT_EQ(summary.at("dataset").at("views").as_number(), 6);
+  EXPECT_EQ(summary.at("metrics").at("noise_ceiling_psnr_srgb").as_number(),
+            nc.at("psnr_srgb").as_number());
 
   // The same config is cached; another one is a new dataset.
   const auto stamp = fs::last_write_time(r.dir / "dataset.json");

@@ -1,7 +1,8 @@
 // Sweep specs: grid, zip and random axes expand into the expected runs (names, overrides,
 // seeds, the reference), and bad specs fail with the file, line and key before anything runs:
-// an unknown key, an empty axis, zipped axes of different lengths, a key varied twice, an axis
-// naming a key no reader knows, a Slurm executor without sbatch.
+// an unknown key, a command that is no registered job kind, an empty axis, zipped axes of
+// different lengths, a key varied twice, an axis naming a key no reader knows, a Slurm executor
+// without sbatch. The render job kind supplies the seed key and the report's metric.
 #include <cstdlib>
 
 #include "core/base/error.h"
@@ -154,6 +155,10 @@ TEST(SweepSpec, BadSpecsNameTheProblem) {
   NR_EXPECT_THROW_MSG(load_sweep_spec(f.write(head + "repeets: 3\n")), ConfigError, "repeets");
   NR_EXPECT_THROW_MSG(load_sweep_spec(f.write("command: render\nbase: nothere.yaml\n")),
                       ConfigError, "does not exist");
+  // The command is a registered job kind; core registers only render (train comes from
+  // neural/, which this test does not register).
+  NR_EXPECT_THROW_MSG(load_sweep_spec(f.write("command: train\nbase: base.yaml\n")), ConfigError,
+                      "unknown job kind 'train'; known: render");
   NR_EXPECT_THROW_MSG(load_sweep_spec(f.write(head + "axes: [{grid: {a: {b: 1}}}]\n")),
                       ConfigError, "must be a list");
   NR_EXPECT_THROW_MSG(

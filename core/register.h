@@ -12,8 +12,8 @@
 namespace nrlab {
 
 /// Adds core's components to the shared registries: the integrators path, direct, albedo,
-/// normals and depth, the samplers and the shapes. Idempotent and thread-safe (the first call
-/// registers).
+/// normals and depth, the samplers, the shapes, the `render` job kind and the sweep executors.
+/// Idempotent and thread-safe (the first call registers).
 void register_core();
 
 /// The families core owns (integrators, with every library's additions, samplers, shapes), as

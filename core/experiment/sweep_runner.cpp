@@ -17,6 +17,7 @@
 #include "core/base/parallel.h"
 #include "core/base/stats.h"
 #include "core/base/strings.h"
+#include "core/experiment/job_kind.h"
 #include "core/experiment/results.h"
 #include "core/experiment/slurm_executor.h"
 #include "core/run/run_dir.h"
@@ -363,8 +364,9 @@ std::vector<std::string> detail::run_argv(const Json& plan, const Json& run, con
   for (const Json& o : run.at("overrides").as_array()) argv.push_back(o.as_string());
   argv.insert(argv.end(), {"--out", (dir / "runs" / run.at("name").as_string()).string(),
                            "--threads", std::to_string(threads)});
-  // Training runs draw no progress bar into their log.
-  if (plan.at("command").as_string() == "train") argv.push_back("train.progress=false");
+  // What the job kind adds to every sweep run (so that its log holds no progress bar).
+  for (const std::string& o : job_kind(plan.at("command").as_string()).sweep_overrides)
+    argv.push_back(o);
   return argv;
 }
 
@@ -426,14 +428,62 @@ void validate_sweep(const SweepSpec& spec, const SweepPlan& plan, const RunValid
   }
 }
 
+namespace {
+
+/// The local executor: up to `jobs` child runs at a time on this machine, the reference first.
+void execute_local_sweep(const ExecutionRequest& r, SweepOutcome& outcome) {
+  const int cores = hardware_threads();
+  // Threads per run and concurrent runs with runs x threads <= cores.
+  int threads = r.spec.resources.threads;
+  int jobs = r.options.jobs;
+  if (threads == 0) threads = std::max(1, cores / std::max(1, jobs == 0 ? cores : jobs));
+  if (jobs == 0) jobs = std::max(1, cores / threads);
+  if (jobs * threads > cores) {
+    const int fitted = std::max(1, cores / threads);
+    log_warn("sweep: {} runs x {} threads exceed the {} cores; running {} at a time", jobs,
+             threads, cores, fitted);
+    jobs = fitted;
+  }
+  const double limit = r.spec.resources.time_minutes * 60.0;
+  if (r.reference_todo) {
+    SweepOutcome ref;
+    execute_local(r.dir, r.plan, {-1}, 1, cores, limit, ref);
+    if (ref.interrupted) outcome.interrupted = true;
+    if (!ref.interrupted && !run_finished(r.dir, "reference")) {
+      const auto rec = load_run_record(r.dir, "reference");
+      throw InputError((r.dir / "logs" / "reference.log").string(),
+                       format("the reference run failed, so no run can be compared with it: {}",
+                              rec ? rec->error : "(no record)"));
+    }
+  }
+  if (!outcome.interrupted) execute_local(r.dir, r.plan, r.todo, jobs, threads, limit, outcome);
+}
+
+}  // namespace
+
+ExecutorRegistry& executors() {
+  static ExecutorRegistry registry("executor");
+  return registry;
+}
+
+void register_builtin_executors(ExecutorRegistry& r) {
+  r.add("local", "child runs on this machine, up to --jobs at a time", [] {
+    return Executor{[] {}, execute_local_sweep};
+  });
+  r.add("slurm", "one Slurm job-array task per run, followed with squeue / sacct -c", [] {
+    return Executor{check_slurm_available, [](const ExecutionRequest& q, SweepOutcome& outcome) {
+                      execute_slurm(q.dir, q.plan, q.spec.resources, q.reference_todo, q.todo,
+                                    q.options.slurm_poll_seconds, outcome);
+                    }};
+  });
+}
+
 SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options,
                        const RunValidator& validate) {
   const fs::path dir = sweep_folder(spec, options);
-  const bool slurm = options.executor == "slurm";
-  if (!slurm && options.executor != "local")
-    throw ConfigError({"command line"}, "",
-                      format("unknown executor '{}'; expected local or slurm", options.executor));
-  if (slurm) check_slurm_available();
+  const Executor executor =
+      executors().get(options.executor, {"command line"}, "--executor").factory();
+  executor.check();
   const fs::path nrlab = nrlab_binary(options.nrlab);
   SweepPlan plan = plan_sweep(spec, dir);
   if (plan.runs.empty()) throw ConfigError({spec.file.string()}, "axes", "the sweep has no runs");
@@ -472,36 +522,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options,
            outcome.total, outcome.skipped, options.executor, dir.string());
 
   InterruptGuard guard;
-  const int cores = hardware_threads();
-  if (slurm) {
-    execute_slurm(dir, plan_json, spec.resources, reference_todo, todo, options.slurm_poll_seconds,
-                  outcome);
-  } else {
-    // Threads per run and concurrent runs with runs x threads <= cores.
-    int threads = spec.resources.threads;
-    int jobs = options.jobs;
-    if (threads == 0) threads = std::max(1, cores / std::max(1, jobs == 0 ? cores : jobs));
-    if (jobs == 0) jobs = std::max(1, cores / threads);
-    if (jobs * threads > cores) {
-      const int fitted = std::max(1, cores / threads);
-      log_warn("sweep: {} runs x {} threads exceed the {} cores; running {} at a time", jobs,
-               threads, cores, fitted);
-      jobs = fitted;
-    }
-    const double limit = spec.resources.time_minutes * 60.0;
-    if (reference_todo) {
-      SweepOutcome ref;
-      execute_local(dir, plan_json, {-1}, 1, cores, limit, ref);
-      if (ref.interrupted) outcome.interrupted = true;
-      if (!ref.interrupted && !run_finished(dir, "reference")) {
-        const auto rec = load_run_record(dir, "reference");
-        throw InputError((dir / "logs" / "reference.log").string(),
-                         format("the reference run failed, so no run can be compared with it: {}",
-                                rec ? rec->error : "(no record)"));
-      }
-    }
-    if (!outcome.interrupted) execute_local(dir, plan_json, todo, jobs, threads, limit, outcome);
-  }
+  executor.execute({dir, plan_json, spec, options, reference_todo, todo}, outcome);
   write_results(dir);
   return outcome;
 }

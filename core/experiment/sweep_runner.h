@@ -1,6 +1,7 @@
 // Running a sweep: the sweep folder, one run as a child process, the local executor, and the
-// Slurm executor (slurm_executor.cpp). Every run is an ordinary `nrlab render|train` run
-// directory under SWEEP/runs/; the executors only decide where and when it runs.
+// Slurm executor (slurm_executor.cpp). Every run is an ordinary run directory of its job kind
+// (`nrlab render`, `nrlab train`, ...: core/experiment/job_kind.h) under SWEEP/runs/; the
+// executors only decide where and when it runs.
 //
 // Sweep folder:
 //   spec.yaml            the resolved spec
@@ -19,20 +20,21 @@
 #include <vector>
 
 #include "core/base/json.h"
+#include "core/base/registry.h"
 #include "core/experiment/sweep_spec.h"
 
 namespace nrlab {
 
 struct SweepOptions {
   std::filesystem::path out;       ///< the sweep folder (empty: runs/sweep/<name>)
-  std::string executor = "local";  ///< "local" or "slurm"
+  std::string executor = "local";  ///< a registered executor (executors(): local, slurm)
   int jobs = 0;                    ///< local: concurrent runs (0: cores / threads per run)
   std::filesystem::path nrlab;     ///< the nrlab binary the runs use (empty: see nrlab_binary())
   double slurm_poll_seconds = 2.0;  ///< how often the Slurm executor asks squeue
 };
 
 /// Checks one run's config without running it (unknown keys, bad values, missing files):
-/// the CLI passes the render and train commands' own checks. Throws ConfigError / InputError.
+/// the CLI passes the job kind's own check. Throws ConfigError / InputError.
 using RunValidator = std::function<void(const std::string& command,
                                         const std::filesystem::path& base,
                                         const std::vector<std::string>& overrides)>;
@@ -60,6 +62,32 @@ struct SweepOutcome {
   int total = 0, ok = 0, failed = 0, skipped = 0;  ///< skipped: finished before this call
   bool interrupted = false;
 };
+
+/// What an executor is handed: the sweep folder and its plan (plan.json), the spec and the
+/// options, and the runs still to do.
+struct ExecutionRequest {
+  const std::filesystem::path& dir;
+  const Json& plan;
+  const SweepSpec& spec;
+  const SweepOptions& options;
+  bool reference_todo = false;  ///< the reference run is not finished
+  const std::vector<int>& todo;  ///< plan indices of the unfinished runs
+};
+
+/// Where a sweep's runs execute (the family "executor": `local`, `slurm`). Every executor runs
+/// each run as `nrlab sweep --task`'s child does, so results can only differ where runs do.
+struct Executor {
+  /// Fails (InputError) before anything is written when the executor cannot run here.
+  std::function<void()> check;
+  /// Runs the request's runs, counting into the outcome; on an interrupt stops them cleanly.
+  std::function<void(const ExecutionRequest& request, SweepOutcome& outcome)> execute;
+};
+using ExecutorRegistry = Registry<Executor()>;
+
+/// Every executor, by --executor; filled by the registration step (register_core()).
+ExecutorRegistry& executors();
+/// Adds `local` and `slurm`.
+void register_builtin_executors(ExecutorRegistry& registry);
 
 /// Checks every run of `plan` (the reference first) with `validate`, before anything runs or
 /// is written: ConfigError naming the run and its overrides for the first invalid one. The
@@ -98,7 +126,8 @@ namespace detail {
 /// Set by the sweep's SIGINT/SIGTERM handler (tests may set it to simulate Ctrl-C).
 extern volatile std::sig_atomic_t g_sweep_interrupted;
 
-/// The argv of a run (the nrlab binary first).
+/// The argv of a run (the nrlab binary first): the plan's command and base, the run's
+/// overrides, its folder and threads, then the job kind's sweep overrides.
 std::vector<std::string> run_argv(const Json& plan, const Json& run,
                                   const std::filesystem::path& sweep_dir, int threads);
 }  // namespace detail

@@ -51,7 +51,9 @@ void register_dataset_command(CommandRegistry& r) {
         "  SPLIT/r_NNN.png                    sRGB, RGBA with coverage as alpha (dataset.alpha)\n"
         "  SPLIT/r_NNN.exr, r_NNN_depth.exr, r_NNN_normal.exr   linear radiance and AOVs\n"
         "  dataset.json                       views, spp, the noise ceiling, provenance\n"
-        "A dataset is cached by a hash of its resolved config and scene: the same config finds it.\n"
+        "  summary.json                       the run's record (as every nrlab job writes one)\n"
+        "A dataset is cached by a hash of its resolved config and of every file its scene loads\n"
+        "(meshes, textures, included files): the same inputs find it, a changed file does not.\n"
         "Example: nrlab dataset configs/datasets/benchmark_object.yaml\n";
     c.run = run_dataset;
     return c;

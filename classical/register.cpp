@@ -7,6 +7,10 @@
 
 namespace nrlab::classical {
 
+// One registration function per technique, defined in its own file: a new integrator adds its
+// declaration and its call here, nothing else outside its files.
+void register_ao_integrator(IntegratorRegistry& registry);  // classical/integrators/ao.cpp
+
 void register_classical() {
   static std::once_flag once;
   std::call_once(once, [] {

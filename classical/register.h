@@ -4,15 +4,10 @@
 // register.cpp.
 #pragma once
 
-#include "core/render/integrator.h"
-
 namespace nrlab::classical {
 
 /// Registers core's components (register_core()) and classical/'s: the `ao` integrator.
 /// Idempotent.
 void register_classical();
-
-// One function per integrator file (classical/integrators/), called by register_classical().
-void register_ao_integrator(IntegratorRegistry& registry);
 
 }  // namespace nrlab::classical

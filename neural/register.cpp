@@ -11,6 +11,11 @@
 
 namespace nrlab::neural {
 
+// One registration function per method, defined in the method's own file: a new method adds
+// its declaration and its call here, nothing else outside its files.
+void register_image_fit_method(MethodRegistry& r);  // neural/methods/image_fit.cpp
+void register_nerf_method(MethodRegistry& r);       // neural/methods/nerf.cpp
+
 void register_neural() {
   static std::once_flag once;
   std::call_once(once, [] {

@@ -4,7 +4,6 @@
 // estimated with cosine-weighted directions (pdf cos/pi), so each sample is just V.
 #include <cmath>
 
-#include "classical/register.h"
 #include "core/accel/embree_scene.h"
 #include "core/accel/interaction.h"
 #include "core/base/format.h"

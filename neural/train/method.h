@@ -128,8 +128,5 @@ inline const std::vector<ParamGroupInfo> kGridAndNetworkGroups = {{"grid", true}
 /// read_method(), prepare_data() and build(): the method named by the config's `method` key.
 std::unique_ptr<Method> create_method(const Config& cfg);
 
-// Registration, one function per method (neural/methods/), called by register_neural().
-void register_image_fit_method(MethodRegistry& r);
-void register_nerf_method(MethodRegistry& r);
 
 }  // namespace nrlab::neural

@@ -13,7 +13,7 @@ namespace nrlab {
 namespace {
 
 using Fixture = testing::RenderFixture;
-constexpr auto make_fixture = &testing::make_render_fixture;
+using testing::make_render_fixture;
 constexpr auto yaml = &testing::yaml_config;
 
 TEST(AmbientOcclusion, IsRegisteredByClassical) {
@@ -42,7 +42,7 @@ TEST(AmbientOcclusion, MatchesTheAnalyticDiskOccluder) {
       h, R);
   testing::ScratchDir dir;
   auto path = dir.write("disk.yaml", scene);
-  Fixture f = make_fixture(path.string(), {8, 8});
+  Fixture f = make_render_fixture(path.string(), {8, 8});
   RenderContext ctx = f.ctx();
   auto sampler = create_sampler(yaml("type: independent\nspp: 64\nseed: 3\n"));
   auto integrator = create_integrator(yaml("type: ao\nsamples: 64\nnormal: geometric\n"));
@@ -73,7 +73,7 @@ TEST(AmbientOcclusion, ClosedRoomIsFullyOccludedAndOpenPlaneIsNot) {
                 "materials: [{name: m}]\nobjects: [{type: quad, size: [10, 10], material: m}]\n"
                 "camera: {position: [0, 3, 0.1], look_at: [0, 0, 0]}\n");
   for (auto [path, value] : {std::pair{closed, 0.f}, std::pair{open, 1.f}}) {
-    Fixture f = make_fixture(path.string(), {8, 8});
+    Fixture f = make_render_fixture(path.string(), {8, 8});
     RenderContext ctx = f.ctx();
     auto sampler = create_sampler(yaml("spp: 4\n"));
     auto integrator = create_integrator(yaml("type: ao\nsamples: 16\n"));

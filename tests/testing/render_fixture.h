@@ -23,6 +23,8 @@ struct RenderFixture {
 
 /// Loads the scene named by `spec` (builtin:NAME or a file) and its first camera at `res`.
 RenderFixture make_render_fixture(const std::string& spec, Vec2i res);
+/// The same for a scene already loaded (its first camera at `res`).
+RenderFixture make_render_fixture(Scene scene, Vec2i res);
 
 /// A config from YAML text (schema "", not documented), for component configs in tests.
 Config yaml_config(const std::string& text);

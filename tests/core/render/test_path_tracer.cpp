@@ -23,6 +23,7 @@
 #include "core/render/renderer.h"
 #include "core/sampling/sampler.h"
 #include "core/scene/load.h"
+#include "tests/testing/render_fixture.h"
 #include "tests/testing/testing.h"
 
 namespace nrlab {
@@ -33,22 +34,10 @@ Config yaml(const std::string& text) {
 }
 
 /// A scene, its BVH, lights and camera, ready to render.
-struct Rig {
-  Scene scene;
-  std::unique_ptr<EmbreeScene> accel;
-  std::unique_ptr<LightSet> lights;
-  std::unique_ptr<Camera> camera;
-  RenderContext ctx() const { return {scene, *accel, *camera, lights.get()}; }
+using Rig = testing::RenderFixture;
+constexpr auto make_rig = [](Scene scene, Vec2i res) {
+  return testing::make_render_fixture(std::move(scene), res);
 };
-
-Rig make_rig(Scene scene, Vec2i res) {
-  Rig s;
-  s.scene = std::move(scene);
-  s.accel = std::make_unique<EmbreeScene>(s.scene);
-  s.lights = std::make_unique<LightSet>(s.scene);
-  s.camera = std::make_unique<Camera>(s.scene.cameras.at(0), res);
-  return s;
-}
 
 Rig make_rig_yaml(const std::string& scene_yaml, Vec2i res) {
   return make_rig(load_scene(Config::parse(scene_yaml, "<test scene>", "scene"), "<test scene>"),

@@ -55,7 +55,6 @@ TEST(Film, VarianceOfTheMeanMatchesTheSamples) {
 
 using Fixture = testing::RenderFixture;
 using testing::make_render_fixture;
-constexpr auto make_fixture = &make_render_fixture;
 constexpr auto yaml = &testing::yaml_config;
 
 TEST(Renderer, BitIdenticalForAnyThreadCount) {
@@ -64,7 +63,7 @@ TEST(Renderer, BitIdenticalForAnyThreadCount) {
   // integrator of every library: tests/scripts/test_registered_components.cpp).
   set_log_level(LogLevel::Warn);
   Fixture f =
-      make_fixture((testing::source_dir() / "configs/scenes/example.yaml").string(), {40, 30});
+      make_render_fixture((testing::source_dir() / "configs/scenes/example.yaml").string(), {40, 30});
   RenderContext ctx = f.ctx();
   PixelFilter filter = PixelFilter::from_config(yaml("filter: gaussian"));
   std::vector<std::pair<std::string, std::string>> cases;
@@ -106,7 +105,7 @@ TEST(Renderer, WavefrontBatchesGiveTheImageOfOnePathAtATime) {
   set_log_level(LogLevel::Warn);
   for (const std::string& scene : {(testing::source_dir() / "configs/scenes/example.yaml").string(),
                                   std::string("builtin:cornell_box")}) {
-    Fixture f = make_fixture(scene, {24, 20});
+    Fixture f = make_render_fixture(scene, {24, 20});
     RenderContext ctx = f.ctx();
     // The last case turns the lights off: the specialization that draws no light samples
     // (4 dimensions per bounce instead of 7), seen through the counters.
@@ -152,7 +151,7 @@ TEST(Renderer, WavefrontBatchesGiveTheImageOfOnePathAtATime) {
 }
 
 TEST(Renderer, TimeBudgetStopsAfterAPass) {
-  Fixture f = make_fixture("builtin:cornell_box", {16, 16});
+  Fixture f = make_render_fixture("builtin:cornell_box", {16, 16});
   RenderContext ctx = f.ctx();
   auto sampler = create_sampler(yaml("spp: 100000\n"));
   auto integrator = create_integrator(yaml("type: normals\n"));
@@ -170,7 +169,7 @@ TEST(Renderer, TimeBudgetStopsAfterAPass) {
 }
 
 TEST(Renderer, PassCallbackSeesEveryPassAndLeavesTheImageUnchanged) {
-  Fixture f = make_fixture("builtin:cornell_box", {12, 10});
+  Fixture f = make_render_fixture("builtin:cornell_box", {12, 10});
   RenderContext ctx = f.ctx();
   auto sampler = create_sampler(yaml("type: sobol\nspp: 20\n"));
   auto integrator = create_integrator(yaml("type: path\nmax_depth: 3\n"));

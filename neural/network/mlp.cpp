@@ -3,6 +3,7 @@
 #include "core/base/check.h"
 #include "core/base/format.h"
 #include "neural/interop.h"
+#include "neural/network/fused_mlp.h"
 
 namespace nrlab::neural {
 
@@ -18,6 +19,7 @@ MlpConfig MlpConfig::from_config(const Config& cfg) {
       cfg.get_choice("output_activation", c.output_activation, output_activation_names());
   c.bias = cfg.get<bool>("bias", c.bias);
   c.init = cfg.get_choice("init", c.init, {"torch_default", "xavier_uniform"});
+  c.implementation = cfg.get_choice("implementation", c.implementation, {"auto", "fused", "torch"});
   // Parameters of the chosen activations only: a `beta` next to `relu` is a mistake.
   if (c.activation == "leaky_relu") {
     c.slope = cfg.get<double>("slope", c.slope);
@@ -58,10 +60,35 @@ Mlp::Mlp(int in_dims, int out_dims, const MlpConfig& config)
     }
     m_layers->push_back(layer);
   }
+  const bool fused = config.implementation == "fused" ||
+                     (config.implementation == "auto" && config.width <= kFusedMaxWidth);
+  if (fused) {
+    FusedActivation a = FusedActivation::None;
+    switch (m_activation.kind) {
+      case Activation::Relu: a = FusedActivation::Relu; break;
+      case Activation::LeakyRelu: a = FusedActivation::LeakyRelu; break;
+      case Activation::Softplus: a = FusedActivation::Softplus; break;
+      case Activation::Silu: a = FusedActivation::Silu; break;
+      case Activation::None: a = FusedActivation::None; break;
+      default: NR_CHECK_MSG(false, "mlp: no fused form of hidden activation {}", m_activation.to_string());
+    }
+    m_fused = c10::make_intrusive<FusedMlpLayoutHolder>(
+        make_fused_mlp_layout(sizes, a, config.slope, config.beta, config.bias));
+  }
 }
 
 torch::Tensor Mlp::forward(const torch::Tensor& x) {
   NR_CHECK_SHAPE(x, -1, m_in_dims);
+  if (m_fused && x.device().is_cpu() &&
+      (x.scalar_type() == torch::kFloat32 || x.scalar_type() == torch::kFloat64)) {
+    std::vector<torch::Tensor> weights, biases;
+    for (size_t i = 0; i < m_layers->size(); ++i) {
+      auto& layer = m_layers->at<torch::nn::LinearImpl>(i);
+      weights.push_back(layer.weight);
+      if (m_config.bias) biases.push_back(layer.bias);
+    }
+    return m_output_activation(fused_mlp(m_fused, x, weights, biases));
+  }
   torch::Tensor h = x;
   const size_t n = m_layers->size();
   for (size_t i = 0; i < n; ++i) {
@@ -78,10 +105,10 @@ int64_t Mlp::n_params() const {
 }
 
 std::string Mlp::to_string() const {
-  return format("mlp({} -> {} x {} ({}) -> {} ({}), {}, init {}, {} params)", m_in_dims,
+  return format("mlp({} -> {} x {} ({}) -> {} ({}), {}, init {}, {}, {} params)", m_in_dims,
                 m_config.width, m_config.n_hidden_layers, m_activation.to_string(), m_out_dims,
                 m_output_activation.to_string(), m_config.bias ? "bias" : "no bias", m_config.init,
-                n_params());
+                m_fused ? "fused" : "torch", n_params());
 }
 
 MlpConfig read_mlp(const Config& cfg) {

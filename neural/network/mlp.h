@@ -1,6 +1,7 @@
 // Multi-layer perceptron (tiny-cuda-nn's "MLP"/"FullyFusedMLP" network, as plain LibTorch
 // Linear layers): in -> width (activation) -> ... -> width (activation) -> out (output
-// activation). A fused CPU kernel may follow; this is the reference path.
+// activation). By default the layers run in the fused CPU kernel (neural/network/fused_mlp.h);
+// the plain LibTorch layers are the reference (`implementation: torch`).
 #pragma once
 
 #include <memory>
@@ -10,6 +11,7 @@
 
 #include "core/config/config.h"
 #include "neural/network/activation.h"
+#include "neural/network/fused_mlp.h"
 
 namespace nrlab::neural {
 
@@ -27,11 +29,18 @@ struct MlpConfig {
   /// a = sqrt(5), i.e. weights and biases U(-1/sqrt(fan_in), 1/sqrt(fan_in))), or
   /// `xavier_uniform` = tcnn's (weights U(-s, s), s = sqrt(6 / (fan_in + fan_out)); biases 0).
   std::string init = "torch_default";
+  /// `fused`: the fused CPU kernel (neural/network/fused_mlp.h); `torch`: LibTorch Linear
+  /// layers (the reference, and the way to second derivatives); `auto`: fused when the width
+  /// is at most kFusedMaxWidth (where it was measured to win), else torch.
+  std::string implementation = "auto";
 
   /// Reads and validates the keys (ConfigError with file:line for a bad value); `slope`,
   /// `beta` and `output_beta` are read only when their activation is chosen (strict keys).
   static MlpConfig from_config(const Config& cfg);
 };
+
+/// Widest hidden layer `implementation: auto` runs fused (`nrlab bench training` compares both).
+inline constexpr int kFusedMaxWidth = 128;
 
 class Mlp : public torch::nn::Module {
  public:
@@ -47,6 +56,8 @@ class Mlp : public torch::nn::Module {
   int in_dims() const { return m_in_dims; }
   int out_dims() const { return m_out_dims; }
   const MlpConfig& config() const { return m_config; }
+  /// Whether forward() runs the fused kernel (for float32/float64 CPU inputs).
+  bool fused() const { return static_cast<bool>(m_fused); }
 
  private:
   int m_in_dims;
@@ -55,6 +66,7 @@ class Mlp : public torch::nn::Module {
   ActivationFn m_activation;
   ActivationFn m_output_activation;
   torch::nn::ModuleList m_layers;
+  c10::intrusive_ptr<FusedMlpLayoutHolder> m_fused;  ///< null: LibTorch layers
 };
 
 /// Reads an MLP's config map (`type: mlp` may be given; it is the only network type so far);

@@ -10,6 +10,8 @@
 #include "core/base/parallel.h"
 #include "core/base/stats.h"
 #include "core/config/config.h"
+#include "core/base/format.h"
+#include "neural/network/fused_mlp_kernels.h"
 #include "neural/network/mlp.h"
 #include "neural/optim/optimizer.h"
 #include "neural/train/train_job.h"
@@ -21,14 +23,23 @@ namespace {
 
 using neural::ParamGroup;
 
-/// Samples per second of forward + backward + Adam on a 32 -> 3x64 -> 3 MLP.
-double mlp_samples_per_second(int64_t batch, int repetitions) {
-  Config net = Config::parse("width: 64\nn_hidden_layers: 3\nactivation: relu\n", "<bench>", "network");
+/// Best-of samples per second of forward + backward + Adam (or the forward alone, without
+/// autograd) on a 32 -> 3 x width (ReLU) -> 3 MLP of the given implementation.
+double mlp_samples_per_second(const std::string& implementation, int width, bool train,
+                              int64_t batch, int repetitions) {
+  Config net = Config::parse(format("width: {}\nn_hidden_layers: 3\nactivation: relu\n"
+                                    "implementation: {}\n", width, implementation),
+                             "<bench>", "network");
   auto mlp = neural::create_mlp(net, 32, 3);
   auto opt = neural::create_optimizer(Config::parse("lr: 1.0e-3\n", "<bench>", "train"),
                                       {ParamGroup{"network", mlp->parameters(), false}});
   torch::Tensor x = torch::rand({batch, 32}), y = torch::rand({batch, 3});
   auto step = [&] {
+    if (!train) {
+      torch::NoGradGuard no_grad;
+      torch::Tensor out = mlp->forward(x);
+      return;
+    }
     opt->zero_grad();
     torch::Tensor loss = (mlp->forward(x) - y).pow(2).mean();
     loss.backward();
@@ -49,16 +60,28 @@ double mlp_samples_per_second(int64_t batch, int repetitions) {
 int run_training_bench(const TrainingBenchOptions& o) {
   set_log_level(LogLevel::Warn);
   const int saved = num_threads();
-  std::printf("training benchmark\n\nMLP 32 -> 3 x 64 (ReLU) -> 3, batch %lld, forward + backward + Adam"
-              " (best of %d):\n",
-              static_cast<long long>(o.batch), o.repetitions);
-  double rate[3] = {0, 0, 0};
-  for (int t : {1, 2}) {
-    set_num_threads(t);
-    rate[t] = mlp_samples_per_second(o.batch, o.repetitions);
-    std::printf("  %d thread%s  %8.3f M samples/s\n", t, t == 1 ? " " : "s", rate[t] * 1e-6);
-  }
-  std::printf("  2-thread scaling %.2fx\n", rate[2] / rate[1]);
+  std::printf("training benchmark\n\nMLP 32 -> 3 x width (ReLU) -> 3, batch %lld, best of %d; fused"
+              " kernel: %s\n"
+              "M samples/s of forward + backward + Adam (train) and of the forward without autograd"
+              " (infer):\n",
+              static_cast<long long>(o.batch), o.repetitions, neural::fused_mlp_simd_name().c_str());
+  std::printf("  %5s %5s %7s | %9s %9s %6s |\n", "width", "pass", "threads", "libtorch", "fused",
+              "ratio");
+  for (int width : o.widths)
+    for (bool train : {true, false}) {
+      double rate[2][3] = {{0, 0, 0}, {0, 0, 0}};  // [torch, fused][threads]
+      for (int t : {1, 2}) {
+        set_num_threads(t);
+        rate[0][t] = mlp_samples_per_second("torch", width, train, o.batch, o.repetitions);
+        rate[1][t] = mlp_samples_per_second("fused", width, train, o.batch, o.repetitions);
+        std::printf("  %5d %5s %7d | %9.3f %9.3f %5.2fx |", width, train ? "train" : "infer", t,
+                    rate[0][t] * 1e-6, rate[1][t] * 1e-6, rate[1][t] / rate[0][t]);
+        if (t == 2)
+          std::printf(" 2-thread scaling: libtorch %.2fx, fused %.2fx", rate[0][2] / rate[0][1],
+                      rate[1][2] / rate[1][1]);
+        std::printf("\n");
+      }
+    }
 
   if (!o.skip_image_fit) {
     set_num_threads(2);

@@ -47,7 +47,7 @@ TEST(Mlp, ShapesAndParameterCount) {
     EXPECT_EQ(m->forward(torch::rand({0, 5})).size(0), 0);
   }
   EXPECT_EQ(make("{type: mlp, width: 8, n_hidden_layers: 1}", 2, 1)->to_string(),
-            "mlp(2 -> 8 x 1 (relu) -> 1 (none), bias, init torch_default, 33 params)");
+            "mlp(2 -> 8 x 1 (relu) -> 1 (none), bias, init torch_default, fused, 33 params)");
   EXPECT_THROW(mlp->forward(torch::rand({10, 2})), InternalError);
 }
 

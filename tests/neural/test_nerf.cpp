@@ -54,6 +54,38 @@ TEST(Nerf, TrainingOnTheTinyDatasetBeatsTheUntrainedModelByAWideMargin) {
   EXPECT_GT(after, 26);
 }
 
+double ssim_of(const EvalOutput& e) {
+  for (const auto& [k, v] : e.metrics)
+    if (k == "ssim") return v;
+  return -1;
+}
+
+// The fused MLP is the default; LibTorch's layers are the reference. Both start from the same
+// weights (same seed) and see the same batches; float32 rounding differs (FMA order), so the
+// runs drift apart, but the metrics after a fixed number of steps agree within 0.5 dB PSNR and
+// 0.01 SSIM. Observed over four seeds: differences of 0.00 to 0.15 dB, while the seeds
+// themselves spread over 1.6 dB (29.9 to 31.5 dB).
+TEST(Nerf, TheFusedAndTheReferenceMlpGiveTheSameMetrics) {
+  set_log_level(LogLevel::Warn);
+  auto train = [](const std::string& implementation) {
+    Config cfg = smoke_config({"model.density_network.implementation=" + implementation,
+                               "model.color_network.implementation=" + implementation});
+    torch::manual_seed(0);  // the same initial weights for both
+    Trainer trainer(cfg, create_method(cfg), 0);
+    for (int i = 0; i < 150; ++i) EXPECT_TRUE(trainer.step());
+    torch::NoGradGuard no_grad;
+    return trainer.evaluate({});
+  };
+  const EvalOutput fused = train("fused"), reference = train("torch");
+  set_log_level(LogLevel::Info);
+  const std::string seen = format("fused {:.3f} dB / {:.4f}, torch {:.3f} dB / {:.4f}", psnr_of(fused),
+                                  ssim_of(fused), psnr_of(reference), ssim_of(reference));
+  EXPECT_GT(psnr_of(reference), 24) << seen;
+  EXPECT_NEAR(psnr_of(fused), psnr_of(reference), 0.5) << seen;
+  EXPECT_NEAR(ssim_of(fused), ssim_of(reference), 0.01) << seen;
+  std::printf("[ measured ] %s\n", seen.c_str());
+}
+
 TEST(Nerf, CheckpointsKeepTheOccupancyGridAndEvaluationWritesEveryView) {
   set_log_level(LogLevel::Warn);
   testing::ScratchDir dir;

@@ -1,0 +1,452 @@
+#include "neural/network/fused_mlp_kernels.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "core/base/check.h"
+#include "core/base/format.h"
+#include "core/base/parallel.h"
+
+namespace nrlab::neural {
+
+namespace {
+
+// The build's SIMD registers (GCC vector types compile to them; -march decides).
+#if defined(__AVX512F__)
+constexpr int kVecBytes = 64;
+constexpr int kRegisters = 32;
+constexpr const char* kSimdName = "avx512";
+#elif defined(__AVX__)
+constexpr int kVecBytes = 32;
+constexpr int kRegisters = 16;
+constexpr const char* kSimdName = "avx2";
+#else
+constexpr int kVecBytes = 16;
+constexpr int kRegisters = 16;
+constexpr const char* kSimdName = "sse";
+#endif
+
+template <class T>
+struct Simd;
+template <>
+struct Simd<float> {
+  typedef float V __attribute__((vector_size(kVecBytes)));
+};
+template <>
+struct Simd<double> {
+  typedef double V __attribute__((vector_size(kVecBytes)));
+};
+
+template <class T>
+constexpr int kLanes = kVecBytes / static_cast<int>(sizeof(T));
+/// Widths are padded to the float lane count (a multiple of the double one).
+constexpr int kPad = kLanes<float>;
+
+// Register blocking: kMr rows x kMaxNv vectors of accumulators (24 of 32 zmm registers with
+// AVX-512, 12 of 16 otherwise), the kMaxNv vectors of one weight row and a broadcast.
+constexpr int kMaxNv = 4;
+constexpr int kMr = kRegisters == 32 ? 6 : 3;
+/// Rows per tile: 16 register blocks; at width 64 a tile's activations are 24 KB (AVX-512).
+constexpr int kTile = 16 * kMr;
+/// Weight-gradient slices per batch at most (see the header).
+constexpr int kMaxSlices = 16;
+
+template <class T>
+inline typename Simd<T>::V load(const T* p) {
+  typename Simd<T>::V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+template <class T>
+inline void store(T* p, const typename Simd<T>::V& v) {
+  std::memcpy(p, &v, sizeof v);
+}
+
+/// C[MR x NV vectors] = init + sum_k A(r, k) * B[k, :]: A(r, k) = A[r * a_rs + k * a_cs], B rows
+/// ldb apart, C rows ldc apart. init is C itself (accumulate), the bias row, or zero.
+template <class T, int MR, int NV>
+void block(int K, const T* A, int64_t a_rs, int64_t a_cs, const T* B, int64_t ldb, T* C,
+           int64_t ldc, const T* bias, bool accumulate) {
+  using V = typename Simd<T>::V;
+  constexpr int L = kLanes<T>;
+  V acc[MR][NV];
+#pragma GCC unroll 8
+  for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+    for (int j = 0; j < NV; ++j)
+      acc[r][j] = accumulate ? load(C + r * ldc + j * L) : bias ? load(bias + j * L) : V{};
+  for (int k = 0; k < K; ++k) {
+    V b[NV];
+#pragma GCC unroll 8
+    for (int j = 0; j < NV; ++j) b[j] = load(B + k * ldb + j * L);
+#pragma GCC unroll 8
+    for (int r = 0; r < MR; ++r) {
+      const T a = A[r * a_rs + k * a_cs];
+#pragma GCC unroll 8
+      for (int j = 0; j < NV; ++j) acc[r][j] += a * b[j];
+    }
+  }
+#pragma GCC unroll 8
+  for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+    for (int j = 0; j < NV; ++j) store(C + r * ldc + j * L, acc[r][j]);
+}
+
+template <class T>
+using BlockFn = void (*)(int, const T*, int64_t, int64_t, const T*, int64_t, T*, int64_t,
+                         const T*, bool);
+
+template <class T, int MR>
+BlockFn<T> pick_nv(int nv) {
+  switch (nv) {
+    case 1: return &block<T, MR, 1>;
+    case 2: return &block<T, MR, 2>;
+    case 3: return &block<T, MR, 3>;
+    default: return &block<T, MR, 4>;
+  }
+}
+template <class T>
+BlockFn<T> pick(int mr, int nv) {
+  switch (mr) {
+    case 1: return pick_nv<T, 1>(nv);
+    case 2: return pick_nv<T, 2>(nv);
+    case 3: return pick_nv<T, 3>(nv);
+    case 4: return pick_nv<T, 4>(nv);
+    case 5: return pick_nv<T, 5>(nv);
+    default: return pick_nv<T, 6>(nv);
+  }
+}
+
+/// C[M, ncols] (=|+=) A(M x K) * B[K, ncols] (+ bias): ncols a multiple of the lane count.
+template <class T>
+void gemm(int M, int ncols, int K, const T* A, int64_t a_rs, int64_t a_cs, const T* B,
+          int64_t ldb, T* C, int64_t ldc, const T* bias, bool accumulate) {
+  constexpr int L = kLanes<T>;
+  for (int c0 = 0; c0 < ncols; c0 += kMaxNv * L) {
+    const int nv = std::min(kMaxNv, (ncols - c0) / L);
+    for (int r0 = 0; r0 < M; r0 += kMr) {
+      const int mr = std::min(kMr, M - r0);
+      pick<T>(mr, nv)(K, A + r0 * a_rs, a_rs, a_cs, B + c0, ldb, C + r0 * ldc + c0, ldc,
+                      bias ? bias + c0 : nullptr, accumulate);
+    }
+  }
+}
+
+/// Elementwise activation of n values in place; `z_out` (if not null) receives the inputs.
+template <class T>
+void activate(const FusedMlpLayout& l, T* v, T* z_out, int64_t n) {
+  if (z_out) std::memcpy(z_out, v, static_cast<size_t>(n) * sizeof(T));
+  switch (l.activation) {
+    case FusedActivation::None:
+      return;
+    case FusedActivation::Relu:
+      // `v < 0 ? 0 : v` keeps NaN (as torch::relu does).
+      for (int64_t i = 0; i < n; ++i) v[i] = v[i] < 0 ? T(0) : v[i];
+      return;
+    case FusedActivation::LeakyRelu: {
+      const T s = static_cast<T>(l.slope);
+      for (int64_t i = 0; i < n; ++i) v[i] = v[i] > 0 ? v[i] : v[i] * s;
+      return;
+    }
+    case FusedActivation::Softplus: {
+      // torch's softplus: the identity above beta z > 20.
+      const T beta = static_cast<T>(l.beta);
+      for (int64_t i = 0; i < n; ++i) {
+        const T bz = v[i] * beta;
+        v[i] = bz > T(20) ? v[i] : std::log1p(std::exp(bz)) / beta;
+      }
+      return;
+    }
+    case FusedActivation::Silu:
+      for (int64_t i = 0; i < n; ++i) v[i] = v[i] / (T(1) + std::exp(-v[i]));
+      return;
+  }
+}
+
+/// dv *= the activation's derivative, from the saved output h (or the pre-activation z).
+template <class T>
+void activation_backward(const FusedMlpLayout& l, T* dv, const T* h, const T* z, int64_t n) {
+  switch (l.activation) {
+    case FusedActivation::None:
+      return;
+    case FusedActivation::Relu:
+      for (int64_t i = 0; i < n; ++i) dv[i] = h[i] > 0 ? dv[i] : T(0);
+      return;
+    case FusedActivation::LeakyRelu: {
+      const T s = static_cast<T>(l.slope);
+      for (int64_t i = 0; i < n; ++i) dv[i] = h[i] > 0 ? dv[i] : dv[i] * s;
+      return;
+    }
+    case FusedActivation::Softplus: {
+      const T beta = static_cast<T>(l.beta);
+      for (int64_t i = 0; i < n; ++i) {
+        const T bz = z[i] * beta;
+        const T e = std::exp(bz);
+        dv[i] = bz > T(20) ? dv[i] : dv[i] * e / (e + T(1));
+      }
+      return;
+    }
+    case FusedActivation::Silu:
+      for (int64_t i = 0; i < n; ++i) {
+        const T s = T(1) / (T(1) + std::exp(-z[i]));
+        dv[i] = dv[i] * s * (T(1) + z[i] * (T(1) - s));
+      }
+      return;
+  }
+}
+
+bool needs_z(const FusedMlpLayout& l) {
+  return l.activation == FusedActivation::Silu || l.activation == FusedActivation::Softplus;
+}
+
+/// The weights of one call, padded: wt[i] = W_i^T [dims[i], padded[i+1]] for the forward,
+/// w[i] = W_i [dims[i+1], padded[i]] for the input gradient, bias[i] [padded[i+1]].
+template <class T>
+struct Plan {
+  const FusedMlpLayout& l;
+  std::vector<std::vector<T>> wt, w, bias;
+
+  Plan(const FusedMlpLayout& layout, const FusedMlpParams<T>& p, bool backward) : l(layout) {
+    const int L = l.n_layers();
+    NR_CHECK(static_cast<int>(p.weight.size()), ==, L);
+    wt.resize(L);
+    w.resize(L);
+    bias.resize(L);
+    for (int i = 0; i < L; ++i) {
+      const int in = l.dims[i], out = l.dims[i + 1], pin = l.padded[i], pout = l.padded[i + 1];
+      const T* W = p.weight[i];
+      wt[i].assign(static_cast<size_t>(in) * pout, T(0));
+      for (int o = 0; o < out; ++o)
+        for (int k = 0; k < in; ++k) wt[i][static_cast<size_t>(k) * pout + o] = W[o * in + k];
+      if (backward) {
+        w[i].assign(static_cast<size_t>(out) * pin, T(0));
+        for (int o = 0; o < out; ++o)
+          std::memcpy(&w[i][static_cast<size_t>(o) * pin], W + o * in, sizeof(T) * in);
+      }
+      if (l.bias) {
+        NR_CHECK_MSG(p.bias.size() == static_cast<size_t>(L) && p.bias[i], "fused mlp: missing bias");
+        bias[i].assign(static_cast<size_t>(pout), T(0));
+        std::memcpy(bias[i].data(), p.bias[i], sizeof(T) * out);
+      }
+    }
+  }
+};
+
+/// One thread's tile buffers.
+template <class T>
+struct Scratch {
+  std::vector<T> x, h0, h1, z, out;
+  explicit Scratch(const FusedMlpLayout& l) {
+    const int pmax = *std::max_element(l.padded.begin(), l.padded.end());
+    x.assign(static_cast<size_t>(kTile) * l.padded[0], T(0));
+    h0.assign(static_cast<size_t>(kTile) * pmax, T(0));
+    h1.assign(static_cast<size_t>(kTile) * pmax, T(0));
+    z.assign(static_cast<size_t>(kTile) * pmax, T(0));
+    out.assign(static_cast<size_t>(kTile) * pmax, T(0));
+  }
+};
+
+/// Copies rows [row0, row0 + M) of x into the padded input tile (padding stays zero).
+template <class T>
+void load_input(const FusedMlpLayout& l, const T* x, int64_t row0, int M, Scratch<T>& s) {
+  const int d = l.dims[0], p = l.padded[0];
+  for (int m = 0; m < M; ++m)
+    std::memcpy(&s.x[static_cast<size_t>(m) * p], x + (row0 + m) * d, sizeof(T) * d);
+}
+
+template <class T>
+void forward_tile(const Plan<T>& P, const T* x, int64_t n, int64_t row0, int M, T* y, T* saved,
+                  Scratch<T>& s) {
+  const FusedMlpLayout& l = P.l;
+  const int L = l.n_layers();
+  load_input(l, x, row0, M, s);
+  const T* h = s.x.data();
+  int64_t ldh = l.padded[0];
+  for (int i = 0; i < L; ++i) {
+    const int pout = l.padded[i + 1];
+    const bool last = i + 1 == L;
+    T* z = last ? s.out.data()
+           : saved ? saved + n * l.h_offset[i + 1] + row0 * pout
+                   : (i % 2 ? s.h1 : s.h0).data();
+    gemm<T>(M, pout, l.dims[i], h, ldh, 1, P.wt[i].data(), pout, z, pout,
+            l.bias ? P.bias[i].data() : nullptr, false);
+    if (last) break;
+    T* z_keep = saved && needs_z(l) ? saved + n * l.z_offset[i + 1] + row0 * pout : nullptr;
+    activate(l, z, z_keep, static_cast<int64_t>(M) * pout);
+    h = z;
+    ldh = pout;
+  }
+  const int d = l.dims[L], p = l.padded[L];
+  for (int m = 0; m < M; ++m)
+    std::memcpy(y + (row0 + m) * d, &s.out[static_cast<size_t>(m) * p], sizeof(T) * d);
+}
+
+/// Offsets of layer i's weight and bias gradients in a slice's padded gradient buffer.
+struct GradLayout {
+  std::vector<int64_t> w, b;
+  int64_t size = 0;
+  explicit GradLayout(const FusedMlpLayout& l) {
+    for (int i = 0; i < l.n_layers(); ++i) {
+      w.push_back(size);
+      size += static_cast<int64_t>(l.dims[i + 1]) * l.padded[i];
+      b.push_back(size);
+      size += l.padded[i + 1];
+    }
+  }
+};
+
+template <class T>
+void backward_tile(const Plan<T>& P, const GradLayout& G, const T* x, int64_t n, int64_t row0,
+                   int M, const T* saved, const T* dy, T* dx, T* grad, Scratch<T>& s) {
+  const FusedMlpLayout& l = P.l;
+  const int L = l.n_layers();
+  load_input(l, x, row0, M, s);
+  const T* dz = dy + row0 * l.dims[L];
+  int64_t ldz = l.dims[L];
+  for (int i = L - 1; i >= 0; --i) {
+    const int out = l.dims[i + 1], pin = l.padded[i];
+    const T* h_in = i == 0 ? s.x.data() : saved + n * l.h_offset[i] + row0 * pin;
+    // dW_i += dz^T h_in: rows are outputs, the sum runs over the tile's samples.
+    gemm<T>(out, pin, M, dz, 1, ldz, h_in, pin, grad + G.w[i], pin, nullptr, true);
+    if (l.bias) {
+      T* db = grad + G.b[i];
+      for (int m = 0; m < M; ++m)
+        for (int c = 0; c < out; ++c) db[c] += dz[m * ldz + c];
+    }
+    if (i == 0 && !dx) break;
+    // dh_i = dz W_i.
+    T* dh = (i % 2 ? s.h1 : s.h0).data();
+    gemm<T>(M, pin, out, dz, ldz, 1, P.w[i].data(), pin, dh, pin, nullptr, false);
+    if (i == 0) {
+      const int d = l.dims[0];
+      for (int m = 0; m < M; ++m)
+        std::memcpy(dx + (row0 + m) * d, dh + static_cast<int64_t>(m) * pin, sizeof(T) * d);
+      break;
+    }
+    const T* z = needs_z(l) ? saved + n * l.z_offset[i] + row0 * pin : nullptr;
+    activation_backward(l, dh, h_in, z, static_cast<int64_t>(M) * pin);
+    dz = dh;
+    ldz = pin;
+  }
+}
+
+int64_t n_tiles(int64_t n) { return (n + kTile - 1) / kTile; }
+int slice_count(int64_t n) { return static_cast<int>(std::min<int64_t>(kMaxSlices, n_tiles(n))); }
+
+template <class T>
+void forward_impl(const FusedMlpLayout& l, const FusedMlpParams<T>& p, const T* x, int64_t n,
+                  T* y, T* saved) {
+  if (n <= 0) return;
+  const Plan<T> P(l, p, false);
+  const int threads = num_threads();
+  std::vector<Scratch<T>> scratch;
+  scratch.reserve(static_cast<size_t>(threads));
+  for (int t = 0; t < threads; ++t) scratch.emplace_back(l);
+  parallel_for(n_tiles(n), 4, [&](int64_t b, int64_t e, int t) {
+    for (int64_t tile = b; tile < e; ++tile) {
+      const int64_t row0 = tile * kTile;
+      forward_tile(P, x, n, row0, static_cast<int>(std::min<int64_t>(kTile, n - row0)), y, saved,
+                   scratch[static_cast<size_t>(t)]);
+    }
+  });
+}
+
+template <class T>
+void backward_impl(const FusedMlpLayout& l, const FusedMlpParams<T>& p, const T* x, int64_t n,
+                   const T* saved, const T* dy, T* dx, const FusedMlpGrads<T>& g) {
+  const int L = l.n_layers();
+  const GradLayout G(l);
+  const int S = n > 0 ? slice_count(n) : 0;
+  std::vector<T> grads(static_cast<size_t>(std::max(S, 1)) * G.size, T(0));
+  if (n > 0) {
+    const Plan<T> P(l, p, true);
+    const int threads = num_threads();
+    std::vector<Scratch<T>> scratch;
+    scratch.reserve(static_cast<size_t>(threads));
+    for (int t = 0; t < threads; ++t) scratch.emplace_back(l);
+    const int64_t tiles = n_tiles(n);
+    parallel_for(S, 1, [&](int64_t b, int64_t e, int t) {
+      for (int64_t slice = b; slice < e; ++slice) {
+        T* grad = grads.data() + slice * G.size;
+        for (int64_t tile = slice * tiles / S; tile < (slice + 1) * tiles / S; ++tile) {
+          const int64_t row0 = tile * kTile;
+          backward_tile(P, G, x, n, row0, static_cast<int>(std::min<int64_t>(kTile, n - row0)),
+                        saved, dy, dx, grad, scratch[static_cast<size_t>(t)]);
+        }
+      }
+    });
+  }
+  // The slices' sums, in slice order (the same for any thread count).
+  auto reduce = [&](int64_t offset, int64_t count, T* out, int64_t stride_in, int64_t stride_out,
+                    int rows) {
+    for (int r = 0; r < rows; ++r)
+      for (int64_t c = 0; c < count; ++c) {
+        T sum = S > 0 ? grads[static_cast<size_t>(offset + r * stride_in + c)] : T(0);
+        for (int s = 1; s < S; ++s)
+          sum += grads[static_cast<size_t>(s * G.size + offset + r * stride_in + c)];
+        out[r * stride_out + c] = sum;
+      }
+  };
+  for (int i = 0; i < L; ++i) {
+    const int in = l.dims[i], out = l.dims[i + 1];
+    reduce(G.w[i], in, g.weight[i], l.padded[i], in, out);
+    if (l.bias && i < static_cast<int>(g.bias.size()) && g.bias[i])
+      reduce(G.b[i], out, g.bias[i], 0, 0, 1);
+  }
+}
+
+}  // namespace
+
+FusedMlpLayout make_fused_mlp_layout(std::vector<int> dims, FusedActivation activation,
+                                     double slope, double beta, bool bias) {
+  NR_CHECK_MSG(dims.size() >= 2, "fused mlp: needs at least one layer");
+  for (int d : dims) NR_CHECK(d, >=, 1);
+  FusedMlpLayout l;
+  l.dims = std::move(dims);
+  l.activation = activation;
+  l.slope = slope;
+  l.beta = beta;
+  l.bias = bias;
+  for (int d : l.dims) l.padded.push_back((d + kPad - 1) / kPad * kPad);
+  const int L = l.n_layers();
+  l.h_offset.assign(static_cast<size_t>(L), 0);
+  l.z_offset.assign(static_cast<size_t>(L), 0);
+  for (int i = 1; i < L; ++i) {
+    l.h_offset[i] = l.saved_per_sample;
+    l.saved_per_sample += l.padded[i];
+    if (needs_z(l)) {
+      l.z_offset[i] = l.saved_per_sample;
+      l.saved_per_sample += l.padded[i];
+    }
+  }
+  return l;
+}
+
+std::string fused_mlp_simd_name() {
+  return format("{} ({} floats)", kSimdName, kLanes<float>);
+}
+
+int fused_mlp_tile_rows() { return kTile; }
+int fused_mlp_slices(int64_t n) { return n > 0 ? slice_count(n) : 0; }
+
+void fused_mlp_forward(const FusedMlpLayout& l, const FusedMlpParams<float>& p, const float* x,
+                       int64_t n, float* y, float* saved) {
+  forward_impl(l, p, x, n, y, saved);
+}
+void fused_mlp_forward(const FusedMlpLayout& l, const FusedMlpParams<double>& p, const double* x,
+                       int64_t n, double* y, double* saved) {
+  forward_impl(l, p, x, n, y, saved);
+}
+void fused_mlp_backward(const FusedMlpLayout& l, const FusedMlpParams<float>& p, const float* x,
+                        int64_t n, const float* saved, const float* dy, float* dx,
+                        const FusedMlpGrads<float>& g) {
+  backward_impl(l, p, x, n, saved, dy, dx, g);
+}
+void fused_mlp_backward(const FusedMlpLayout& l, const FusedMlpParams<double>& p,
+                        const double* x, int64_t n, const double* saved, const double* dy,
+                        double* dx, const FusedMlpGrads<double>& g) {
+  backward_impl(l, p, x, n, saved, dy, dx, g);
+}
+
+}  // namespace nrlab::neural

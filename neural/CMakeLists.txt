@@ -9,3 +9,12 @@ target_include_directories(nrlab_neural SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
 # -fno-trapping-math lets GCC vectorize floor() (it changes no result, only FP exception flags).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/encoding/hashgrid_kernels.cpp PROPERTIES
   SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-fno-trapping-math")
+# The fused MLP's kernels include no LibTorch either; -ffp-contract=fast (GCC's default for
+# C++, made explicit here) makes each multiply-add of its vector code one FMA instruction.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/network/fused_mlp_kernels.cpp PROPERTIES
+  SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-ffp-contract=fast")
+# Adam's loops: no LibTorch; -fno-math-errno lets the square root vectorize (no errno for
+# negative inputs, which v never is); without contraction the row-lazy and the dense loop give
+# the same bits (GCC fuses multiply-adds differently in differently shaped loops).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/optim/adam_kernels.cpp PROPERTIES
+  SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")

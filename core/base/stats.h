@@ -67,6 +67,19 @@ class Stopwatch {
   std::chrono::steady_clock::time_point m_start;
 };
 
+/// Splits a stretch of code into consecutive phases: lap(t) adds the time since construction
+/// (or the previous lap) to t.
+class PhaseClock {
+ public:
+  void lap(Timer& t) {
+    t.add_seconds(m_watch.seconds());
+    m_watch.restart();
+  }
+
+ private:
+  Stopwatch m_watch;
+};
+
 /// Adds the lifetime of the scope to a Timer.
 class ScopedTimer {
  public:

@@ -4,6 +4,7 @@
 
 #include "core/base/format.h"
 #include "core/base/huge_pages.h"
+#include "core/base/stats.h"
 #include "core/sampling/pcg32.h"
 #include "neural/interop.h"
 
@@ -54,6 +55,8 @@ struct HashGridFunction : public torch::autograd::Function<HashGridFunction> {
     torch::Tensor x = x_in.contiguous();
     torch::Tensor table = table_in.contiguous();
     torch::Tensor out = empty_large({x.size(0), layout.out_dim()}, x);
+    static Timer& forward_timer = timer("hashgrid.forward");
+    ScopedTimer scoped(forward_timer);
     if (x.scalar_type() == torch::kFloat32)
       hashgrid_forward(layout, x.data_ptr<float>(), x.size(0), table.data_ptr<float>(),
                        out.data_ptr<float>());
@@ -85,6 +88,8 @@ struct HashGridFunction : public torch::autograd::Function<HashGridFunction> {
     if (want_x) grad_x = empty_large(x.sizes(), x);
     if (want_table) grad_table = empty_large(table.sizes(), table);
     if (want_x || want_table) {
+      static Timer& backward_timer = timer("hashgrid.backward");
+      ScopedTimer scoped(backward_timer);
       if (x.scalar_type() == torch::kFloat32)
         hashgrid_backward(layout, x.data_ptr<float>(), x.size(0), table.data_ptr<float>(),
                           dy.data_ptr<float>(), want_table ? grad_table.data_ptr<float>() : nullptr,

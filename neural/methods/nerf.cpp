@@ -125,6 +125,21 @@ struct NerfOptions final : MethodOptions {
   std::unique_ptr<Method> build() const override;
 };
 
+/// Timers of a NeRF batch's phases (summary.json's step profile): "step.batch.*" in training,
+/// "eval.render.*" when rendering without gradients.
+struct NerfPhases {
+  Timer &rays, &march, &samples, &density, &termination, &gather, &fields, &composite, &loss;
+  static const NerfPhases& get(bool training) {
+    static const NerfPhases train = make("step.batch."), eval = make("eval.render.");
+    return training ? train : eval;
+  }
+  static NerfPhases make(const std::string& p) {
+    return {timer(p + "rays"),    timer(p + "march"),       timer(p + "samples"),
+            timer(p + "density"), timer(p + "termination"), timer(p + "gather"),
+            timer(p + "fields"),  timer(p + "composite"),   timer(p + "loss")};
+  }
+};
+
 class Nerf final : public Method {
  public:
   explicit Nerf(const NerfOptions& o)
@@ -156,6 +171,8 @@ class Nerf final : public Method {
   }
 
   StepOutput train_step(int64_t, Pcg32& rng) override {
+    const NerfPhases& phase = NerfPhases::get(true);
+    PhaseClock clock;
     const int64_t n_rays = m_rays;
     std::vector<float> origins(3 * n_rays), dirs(3 * n_rays);
     torch::Tensor target = torch::empty({n_rays, 3}), background = torch::empty({n_rays, 3});
@@ -178,9 +195,12 @@ class Nerf final : public Method {
         tp[3 * r + c] = f.rgb.at(px, py, c) + (bg[c] - white[c]) * (1 - a);
       }
     }
+    clock.lap(phase.rays);
     RenderStats rs;
     torch::Tensor color = render_rays(origins, dirs, background, m_composite, &rs, nullptr, m_sample_budget);
+    clock = PhaseClock();
     StepOutput out{m_loss->forward(color, target.narrow(0, 0, rs.rays)), {}, {}};
+    clock.lap(phase.loss);
     const double rays = static_cast<double>(std::max<int64_t>(1, rs.rays));
     out.counts.emplace_back("rays", static_cast<double>(rs.rays));
     out.counts.emplace_back("samples", static_cast<double>(rs.samples));
@@ -321,12 +341,15 @@ class Nerf final : public Method {
                             int64_t sample_budget = 0) {
     constexpr int64_t kBlock = 1 << 16;
     const bool training = torch::GradMode::is_enabled();
+    const NerfPhases& phase = NerfPhases::get(training);
+    PhaseClock clock;
     int64_t n_rays = static_cast<int64_t>(origins.size() / 3);
     MarchedSamples s = m_grid->march(origins.data(), dirs.data(), n_rays, m_march);
     std::vector<int64_t> counts(static_cast<size_t>(n_rays));
     for (int64_t r = 0; r < n_rays; ++r) counts[static_cast<size_t>(r)] = s.rays[static_cast<size_t>(2 * r + 1)];
     if (sample_budget > 0) n_rays = leading_rays_within(counts, 4 * sample_budget);
     const int64_t n = n_rays > 0 ? s.rays[static_cast<size_t>(2 * n_rays - 2)] + s.rays[static_cast<size_t>(2 * n_rays - 1)] : 0;
+    clock.lap(phase.march);
 
     // Every marched sample of the kept rays: box coordinates, directions, t, dt.
     torch::Tensor x = torch::empty({n, 3}), d = torch::empty({n, 3}), t = torch::empty({n}), dt = torch::empty({n});
@@ -343,6 +366,7 @@ class Nerf final : public Method {
     std::memcpy(t.data_ptr<float>(), s.t.data(), static_cast<size_t>(n) * sizeof(float));
     std::memcpy(dt.data_ptr<float>(), s.dt.data(), static_cast<size_t>(n) * sizeof(float));
     torch::Tensor rays = torch::from_blob(s.rays.data(), {n_rays, 2}, torch::kInt64).clone();
+    clock.lap(phase.samples);
 
     // 1. Densities (and, when evaluating, the geometry features) everywhere, no gradient.
     torch::Tensor sigma_all = torch::empty({n}), geometry_all;
@@ -356,9 +380,11 @@ class Nerf final : public Method {
         sigma_all.narrow(0, b, c).copy_(sigma);
         if (!training) geometry_all.narrow(0, b, c).copy_(geometry);
       }
+      clock.lap(phase.density);
       // 2. Where each ray terminates (colours do not change the transmittance).
       const torch::Tensor bg = background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
       used = composite(sigma_all, torch::zeros({n, 3}), t, dt, rays, bg, co).samples_used.contiguous();
+      clock.lap(phase.termination);
     }
 
     // 3. The live samples: the front `used` samples of each ray, within the budget.
@@ -382,6 +408,7 @@ class Nerf final : public Method {
     if (stats) *stats = {n_rays, n_marched, n_live};
     const torch::Tensor background = background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
     const torch::Tensor t_live = t.index_select(0, index), dt_live = dt.index_select(0, index);
+    clock.lap(phase.gather);
 
     // 4. The fields at the live samples: with gradients in training, from step 1 otherwise.
     torch::Tensor sigma, rgb;
@@ -406,7 +433,9 @@ class Nerf final : public Method {
         rgb.narrow(0, b, c).copy_(m_model->color(geometry.narrow(0, b, c), d_live.narrow(0, b, c)));
       }
     }
+    clock.lap(phase.fields);
     CompositeResult r = composite(sigma, rgb, t_live, dt_live, live_rays, background, co);
+    clock.lap(phase.composite);
     if (result) *result = r;
     return r.color;
   }

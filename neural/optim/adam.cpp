@@ -2,6 +2,8 @@
 // L2 regularization added to the gradient, and row-lazy updates for grid tables.
 #include <cmath>
 
+#include "core/base/parallel.h"
+#include "neural/optim/adam_kernels.h"
 #include "neural/optim/optimizer.h"
 
 namespace nrlab::neural {
@@ -54,17 +56,24 @@ class Adam final : public Optimizer {
     const float* gr = grad.data_ptr<float>();
     float* m = m_t.data_ptr<float>();
     float* v = v_t.data_ptr<float>();
-    const auto b1 = static_cast<float>(m_adam.beta1), b2 = static_cast<float>(m_adam.beta2);
     const double c2 = 1.0 - std::pow(m_adam.beta2, static_cast<double>(m_steps));
-    const auto eps = static_cast<float>(m_adam.epsilon * std::sqrt(c2));
-    for_each_updated_range(p, gr, sparse, [&](int64_t begin, int64_t end) {
-      for (int64_t k = begin; k < end; ++k) {
-        const float g = gr[k] + weight_decay * param[k];
-        m[k] = b1 * m[k] + (1.f - b1) * g;
-        v[k] = b2 * v[k] + (1.f - b2) * g * g;
-        param[k] -= lr * m[k] / (std::sqrt(v[k]) + eps);
-      }
-    });
+    AdamCoefficients c;
+    c.lr = lr;
+    c.beta1 = static_cast<float>(m_adam.beta1);
+    c.beta2 = static_cast<float>(m_adam.beta2);
+    c.epsilon = static_cast<float>(m_adam.epsilon * std::sqrt(c2));
+    c.weight_decay = weight_decay;
+    // Row-lazy for grid tables: rows (entries) no sample touched keep value and moments.
+    const int64_t row = (sparse && p.dim() >= 2) ? p.numel() / std::max<int64_t>(1, p.size(0)) : 0;
+    if (row > 0) {
+      parallel_for(p.size(0), std::max<int64_t>(1, (1 << 14) / row), [&](int64_t b, int64_t e, int) {
+        adam_update_rows(param, gr, m, v, b, e, row, c);
+      });
+    } else {
+      parallel_for(p.numel(), 1 << 14, [&](int64_t b, int64_t e, int) {
+        adam_update(param, gr, m, v, b, e, c);
+      });
+    }
   }
 
   AdamSettings m_adam;

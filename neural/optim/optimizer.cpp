@@ -19,9 +19,11 @@ Optimizer::Optimizer(std::vector<ParamGroup> groups, std::vector<GroupSettings> 
 }
 
 void Optimizer::zero_grad() {
+  // Gradients are dropped, not zeroed (PyTorch's set_to_none): the next backward pass then
+  // hands its gradient tensors over instead of adding them to zeros. For an 11M-entry hash
+  // table that saves a pass that writes the table's size and one that reads it twice.
   for (auto& g : m_groups)
-    for (auto& p : g.params)
-      if (p.grad().defined()) p.mutable_grad().zero_();
+    for (auto& p : g.params) p.mutable_grad() = torch::Tensor();
 }
 
 std::vector<std::vector<torch::Tensor>>& Optimizer::add_state(const std::string& name) {

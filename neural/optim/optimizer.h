@@ -46,7 +46,8 @@ class Optimizer {
   /// Applies one update with every group's learning rate multiplied by `lr_factor` (the
   /// schedule's value for this step). Gradients are read from each parameter's .grad().
   virtual void step(double lr_factor) = 0;
-  /// Sets every parameter's gradient to zero (keeps the buffers).
+  /// Drops every parameter's gradient (undefined, as PyTorch's set_to_none): the next
+  /// backward pass hands its gradient tensors over instead of adding them to zeros.
   void zero_grad();
   /// Number of step() calls so far.
   int64_t steps() const { return m_steps; }

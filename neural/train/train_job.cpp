@@ -70,6 +70,40 @@ Json scalars_json(const Scalars& v) {
   return o;
 }
 
+/// Timers that profile training steps: the trainer's phases ("step.*", the method's own inside
+/// "step.batch.*") and the kernels' ("hashgrid.*", "mlp.*": every call, evaluation included).
+bool is_step_phase(const std::string& name) {
+  return name.rfind("step.", 0) == 0 || name.rfind("hashgrid.", 0) == 0 || name.rfind("mlp.", 0) == 0;
+}
+
+/// Where training time went: per phase, seconds, milliseconds per step and share of the
+/// training time (phases nest: step.batch holds step.batch.*).
+Json step_profile(const TrainState& state) {
+  Json o = Json::object();
+  for (const auto& [name, seconds] : timer_seconds()) {
+    if (!is_step_phase(name) || seconds <= 0) continue;
+    Json e = Json::object();
+    e.set("seconds", seconds);
+    e.set("ms_per_step", state.step > 0 ? 1e3 * seconds / static_cast<double>(state.step) : 0.0);
+    e.set("share", state.seconds > 0 ? seconds / state.seconds : 0.0);
+    o.set(name, e);
+  }
+  return o;
+}
+
+/// The step profile as log lines: "  step.batch.march   12.3 ms/step   8.1%".
+void log_step_profile(const TrainState& state) {
+  if (state.step <= 0) return;
+  std::string text;
+  for (const auto& [name, seconds] : timer_seconds())
+    if (is_step_phase(name) && seconds > 0)
+      text += format("\n  {:<26} {:9.2f} ms/step {:6.1f}%", name,
+                     1e3 * seconds / static_cast<double>(state.step),
+                     state.seconds > 0 ? 100 * seconds / state.seconds : 0.0);
+  log_info("where the {} steps' {:.1f} s went (phases nest; kernels include evaluation):{}", state.step,
+           state.seconds, text);
+}
+
 Json summary_for(Trainer& t, const EvalOutput& e, double wall, const std::string& status,
                  const std::string& error) {
   Json s = make_summary("train", status, wall, error);
@@ -93,6 +127,7 @@ Json summary_for(Trainer& t, const EvalOutput& e, double wall, const std::string
   // What training processed (rays, samples) and how fast, when the method counts it.
   const Scalars throughput = t.throughput();
   if (!throughput.empty()) s.set("throughput", scalars_json(throughput));
+  s.set("step_profile", step_profile(t.state()));
   s.set("metrics", scalars_json(e.metrics));
   return s;
 }
@@ -110,6 +145,7 @@ TrainJobResult train_into(RunDir& run, Setup& s, Stopwatch& wall) {
            t.options().max_seconds > 0 ? format(" or {} s", t.options().max_seconds) : "");
   try {
     EvalOutput e = t.train(run.path());
+    log_step_profile(t.state());
     print_metrics(e);
     for (const auto& [kind, file] : e.files) run.add_output(kind, file);
     run.add_output("metrics", "metrics.jsonl");

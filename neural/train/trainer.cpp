@@ -117,13 +117,24 @@ bool Trainer::step() {
   const int64_t step = m_state.step++;
   // Batch `step` comes from its own stream: independent of what happened before.
   Pcg32 rng(m_seed, static_cast<uint64_t>(step));
-  m_optimizer->zero_grad();
-  StepOutput out = m_method->train_step(step, rng);
+  // The step's phases (summary.json's "step_profile"; the method adds its own inside
+  // step.batch, the kernels theirs).
+  static Timer& batch_timer = timer("step.batch");
+  static Timer& backward_timer = timer("step.backward");
+  static Timer& optimizer_timer = timer("step.optimizer");
+  static Timer& after_timer = timer("step.after");
+  StepOutput out;
+  {
+    ScopedTimer scoped(batch_timer);
+    m_optimizer->zero_grad();
+    out = m_method->train_step(step, rng);
+  }
   m_last_output.stats = out.stats;
   m_last_output.counts = out.counts;
   const double loss = out.loss.item<double>();
   bool ok = std::isfinite(loss);
   if (ok) {
+    ScopedTimer scoped(backward_timer);
     out.loss.backward();
     ok = gradients_finite(m_groups);
   }
@@ -141,8 +152,12 @@ bool Trainer::step() {
   }
   m_state.consecutive_skips = 0;
   m_state.last_loss = loss;
-  m_optimizer->step(m_schedule.factor(step));
-  m_ema->update();
+  {
+    ScopedTimer scoped(optimizer_timer);
+    m_optimizer->step(m_schedule.factor(step));
+    m_ema->update();
+  }
+  ScopedTimer scoped(after_timer);
   m_method->after_step(step);
   // Rows the method added or removed: the optimizer's moments and the EMA follow them.
   for (const RowChange& c : m_method->change_parameters(step)) {

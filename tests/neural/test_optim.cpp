@@ -84,6 +84,35 @@ TEST(Adam, GridRowsWithoutGradientStayPut) {
   }
 }
 
+TEST(Adam, RowLazyUpdatesOfLargeTablesMatchTheDenseUpdateOnTouchedRows) {
+  // Tables that span many of the kernel's chunks (1024 elements): touched rows at random, a run
+  // of rows all touched, a run untouched, and rows longer than a chunk.
+  for (auto [rows, width] : {std::pair{3000, 2}, std::pair{700, 3}, std::pair{12, 1500}}) {
+    torch::manual_seed(rows);
+    torch::Tensor touched = torch::rand({rows}) < 0.5;
+    touched.narrow(0, 0, rows / 4).fill_(true);
+    touched.narrow(0, rows / 4, rows / 4).fill_(false);
+    const torch::Tensor mask = touched.to(torch::kFloat32).unsqueeze(1);
+    torch::Tensor table = torch::randn({rows, width}).requires_grad_(true);
+    torch::Tensor dense = table.detach().clone().requires_grad_(true);
+    const torch::Tensor before = table.detach().clone();
+    auto opt = create_optimizer(cfg("lr: 0.1\n"), {ParamGroup{"grid", {table}, true}});
+    auto dense_opt = create_optimizer(cfg("lr: 0.1\nsparse_grid: false\n"), {ParamGroup{"grid", {dense}, true}});
+    for (int step = 0; step < 3; ++step) {
+      for (auto* p : {&table, &dense}) {
+        (p == &table ? opt : dense_opt)->zero_grad();
+        (p->pow(2) * mask).sum().backward();
+      }
+      opt->step(1.0);
+      dense_opt->step(1.0);
+    }
+    const torch::Tensor t = table.detach(), d = dense.detach();
+    EXPECT_TRUE(torch::equal(t.index({touched}), d.index({touched}))) << rows << " x " << width;
+    EXPECT_TRUE(torch::equal(t.index({~touched}), before.index({~touched}))) << rows << " x " << width;
+    EXPECT_FALSE(torch::equal(t.index({touched}), before.index({touched})));
+  }
+}
+
 TEST(Adam, SparseRowsKeepTheirMoments) {
   // A row touched once and then left alone must not keep drifting on its momentum.
   torch::Tensor table = torch::zeros({4, 2}).requires_grad_(true);

@@ -25,6 +25,14 @@ class Encoding : public torch::nn::Module {
   /// x: [N, in_dims()] float32 (CPU) -> [N, out_dim()] float32; differentiable with respect to
   /// x and to the encoding's parameters (if any).
   virtual torch::Tensor forward(const torch::Tensor& x) = 0;
+  /// forward(x) when its value is already known (forward(x) computed without gradients, e.g.
+  /// by a pass that decides which samples matter): `value` joins the graph as forward(x)
+  /// would, so backward reaches x and the parameters. Encodings that can skip the second
+  /// computation (the hash grid) do; the default computes forward(x) again.
+  virtual torch::Tensor forward_known(const torch::Tensor& x, const torch::Tensor& value) {
+    (void)value;
+    return forward(x);
+  }
   /// One line: the type and its hyperparameters ("hashgrid(L=16, F=2, T=2^19, ...)").
   virtual std::string to_string() const = 0;
   /// Parameters that are grid tables: optimizers skip L2 regularization for them and may

@@ -47,13 +47,23 @@ void check_inputs(const HashGridLayout& layout, const torch::Tensor& x,
 
 /// The fused loops as an autograd node; forward takes (x, table, layout).
 struct HashGridFunction : public torch::autograd::Function<HashGridFunction> {
+  /// `known`: the encoding of x when the caller already has it (computed without gradients):
+  /// returned as the value (a copy), nothing is computed.
   static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& x_in,
                                const torch::Tensor& table_in,
-                               const c10::intrusive_ptr<HashGridLayoutHolder>& holder) {
+                               const c10::intrusive_ptr<HashGridLayoutHolder>& holder,
+                               const c10::optional<torch::Tensor>& known) {
     const HashGridLayout& layout = holder->layout;
     check_inputs(layout, x_in, table_in);
     torch::Tensor x = x_in.contiguous();
     torch::Tensor table = table_in.contiguous();
+    ctx->save_for_backward({x, table});
+    ctx->saved_data["layout"] = c10::IValue::make_capsule(holder);
+    if (known) {
+      NR_CHECK_SHAPE(*known, x.size(0), layout.out_dim());
+      NR_CHECK_MSG(known->scalar_type() == x.scalar_type(), "hashgrid: the known encoding's dtype differs from x's");
+      return known->clone();
+    }
     torch::Tensor out = empty_large({x.size(0), layout.out_dim()}, x);
     static Timer& forward_timer = timer("hashgrid.forward");
     ScopedTimer scoped(forward_timer);
@@ -63,8 +73,6 @@ struct HashGridFunction : public torch::autograd::Function<HashGridFunction> {
     else
       hashgrid_forward(layout, x.data_ptr<double>(), x.size(0), table.data_ptr<double>(),
                        out.data_ptr<double>());
-    ctx->save_for_backward({x, table});
-    ctx->saved_data["layout"] = c10::IValue::make_capsule(holder);
     return out;
   }
 
@@ -100,7 +108,7 @@ struct HashGridFunction : public torch::autograd::Function<HashGridFunction> {
                           want_table ? grad_table.data_ptr<double>() : nullptr,
                           want_x ? grad_x.data_ptr<double>() : nullptr);
     }
-    return {grad_x, grad_table, torch::Tensor()};
+    return {grad_x, grad_table, torch::Tensor(), torch::Tensor()};
   }
 };
 
@@ -181,7 +189,7 @@ HashGridLayout HashGridConfig::layout(int n_dims) const {
 
 torch::Tensor hashgrid_encode(const c10::intrusive_ptr<HashGridLayoutHolder>& layout,
                               const torch::Tensor& x, const torch::Tensor& table) {
-  return HashGridFunction::apply(x, table, layout);
+  return HashGridFunction::apply(x, table, layout, c10::optional<torch::Tensor>());
 }
 
 HashGridEncoding::HashGridEncoding(const HashGridConfig& config, int in_dims) : m_config(config) {
@@ -202,6 +210,11 @@ HashGridEncoding::HashGridEncoding(const HashGridConfig& config, int in_dims) : 
 
 torch::Tensor HashGridEncoding::forward(const torch::Tensor& x) {
   return hashgrid_encode(m_layout, x, m_table);
+}
+
+torch::Tensor HashGridEncoding::forward_known(const torch::Tensor& x, const torch::Tensor& value) {
+  if (!torch::GradMode::is_enabled()) return value;
+  return HashGridFunction::apply(x, m_table, m_layout, c10::optional<torch::Tensor>(value.detach()));
 }
 
 std::string HashGridEncoding::to_string() const {

@@ -60,6 +60,8 @@ class HashGridEncoding : public Encoding {
   int out_dim() const override { return m_layout->layout.out_dim(); }
   /// x: [N, in_dims()] float32 (CPU) -> [N, L * F] float32, level 0's F features first.
   torch::Tensor forward(const torch::Tensor& x) override;
+  /// The known value joins the graph without a second forward pass (see Encoding).
+  torch::Tensor forward_known(const torch::Tensor& x, const torch::Tensor& value) override;
   /// "hashgrid(D=3, L=16, F=2, T=2^19, N_min=16, b=2, N_max=524288, linear, ...)".
   std::string to_string() const override;
   /// The table: [n_entries, F].

@@ -369,14 +369,20 @@ class Nerf final : public Method {
     clock.lap(phase.samples);
 
     // 1. Densities (and, when evaluating, the geometry features) everywhere, no gradient.
-    torch::Tensor sigma_all = torch::empty({n}), geometry_all;
+    // In training the position encodings are kept: the live samples' gradient pass reuses them.
+    torch::Tensor sigma_all = torch::empty({n}), geometry_all, encoded_all;
     if (!training) geometry_all = torch::empty({n, NerfModel::kGeometryFeatures});
     torch::Tensor used;
     {
       torch::NoGradGuard no_grad;
       for (int64_t b = 0; b < n; b += kBlock) {
         const int64_t c = std::min(kBlock, n - b);
-        auto [sigma, geometry] = m_model->density(x.narrow(0, b, c));
+        torch::Tensor encoded = m_model->encode_position(x.narrow(0, b, c));
+        if (training) {
+          if (!encoded_all.defined()) encoded_all = torch::empty({n, encoded.size(1)});
+          encoded_all.narrow(0, b, c).copy_(encoded);
+        }
+        auto [sigma, geometry] = m_model->density_from(encoded);
         sigma_all.narrow(0, b, c).copy_(sigma);
         if (!training) geometry_all.narrow(0, b, c).copy_(geometry);
       }
@@ -421,7 +427,7 @@ class Nerf final : public Method {
       sigma = torch::zeros({0}) + zero;
       rgb = torch::zeros({0, 3}) + zero;
     } else if (training) {
-      auto [density, geometry] = m_model->density(x.index_select(0, index));
+      auto [density, geometry] = m_model->density_known(x.index_select(0, index), encoded_all.index_select(0, index));
       sigma = density;
       rgb = m_model->color(geometry, d.index_select(0, index));
     } else {

@@ -33,7 +33,18 @@ class NerfModel : public torch::nn::Module {
   /// x: [N, 3] float32 in [0, 1]^3 -> sigma [N] after the truncated exponential, and the
   /// geometry features [N, kGeometryFeatures].
   std::pair<torch::Tensor, torch::Tensor> density(const torch::Tensor& x) {
-    torch::Tensor h = m_density->forward(m_position->forward(x));
+    return density_from(m_position->forward(x));
+  }
+  /// The position encoding of x ([N, 3] in [0, 1]^3): the density network's input.
+  torch::Tensor encode_position(const torch::Tensor& x) { return m_position->forward(x); }
+  /// density() for positions whose encoding is known (encode_position(x) without gradients):
+  /// the same values, with gradients to the encoding's parameters, without encoding again.
+  std::pair<torch::Tensor, torch::Tensor> density_known(const torch::Tensor& x, const torch::Tensor& encoded) {
+    return density_from(m_position->forward_known(x, encoded));
+  }
+  /// sigma and geometry features from the position encoding.
+  std::pair<torch::Tensor, torch::Tensor> density_from(const torch::Tensor& encoded) {
+    torch::Tensor h = m_density->forward(encoded);
     return {ActivationFn{Activation::TruncExp}(h.select(1, 0)), h};
   }
   /// geometry: [N, kGeometryFeatures]; dirs: [N, 3] unit world-space view directions ->

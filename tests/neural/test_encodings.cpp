@@ -199,6 +199,31 @@ TEST(Encodings, ShapesDeterminismChecksAndGradientsOfEveryRegisteredType) {
             << ", backward " << bi;
       }
     }
+    // 5. forward_known() with the value of a gradient-free forward(): the same value and,
+    //    bit for bit, the same gradients (input and parameters) as forward().
+    torch::Tensor known;
+    {
+      torch::NoGradGuard no_grad;
+      known = e->forward(xg.to(torch::kFloat32));
+    }
+    auto grads = [&](bool use_known) {
+      e->zero_grad();
+      torch::Tensor xi = xg.to(torch::kFloat32).detach().requires_grad_(true);
+      torch::Tensor out_y = use_known ? e->forward_known(xi, known) : e->forward(xi);
+      // (spherical harmonics of degree 1 are a constant: no graph to go back through)
+      if (out_y.requires_grad()) (out_y * w.to(torch::kFloat32)).sum().backward();
+      std::vector<torch::Tensor> out = {out_y.detach(), xi.grad()};
+      for (const auto& p : e->parameters()) out.push_back(p.grad().defined() ? p.grad().clone() : torch::Tensor());
+      return out;
+    };
+    const auto direct = grads(false), reused = grads(true);
+    ASSERT_EQ(direct.size(), reused.size());
+    for (size_t i = 0; i < direct.size(); ++i) {
+      ASSERT_EQ(direct[i].defined(), reused[i].defined()) << c.type << " tensor " << i;
+      if (direct[i].defined()) {
+        EXPECT_TRUE(torch::equal(direct[i], reused[i])) << c.type << " tensor " << i;
+      }
+    }
   }
   EXPECT_GE(checked, 7);
 }

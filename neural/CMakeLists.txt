@@ -9,3 +9,8 @@ target_include_directories(nrlab_neural SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
 # -fno-trapping-math lets GCC vectorize floor() (it changes no result, only FP exception flags).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/encoding/hashgrid_kernels.cpp PROPERTIES
   SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-fno-trapping-math")
+# The AVX-512 forward (runtime dispatch; its kernels carry target attributes) spells out every
+# fused multiply-add itself: -ffp-contract=off keeps GCC from fusing any other mul and add, so
+# that it rounds exactly as the portable loops do.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/encoding/hashgrid_forward_avx512.cpp
+  PROPERTIES SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-fno-trapping-math;-ffp-contract=off")

@@ -8,6 +8,8 @@
 //    table gradient is therefore written by one thread, in point order: no races, no per-thread
 //    copies of the table, and the same bits for any thread count. dL/dx sums over levels, so
 //    each thread accumulates into its own [n, D] buffer, reduced at the end.
+//  - The float32 forward of the fast-path (D, F) pairs runs hashgrid_forward_avx512.cpp instead
+//    where the CPU has AVX-512 (runtime dispatch); forward_impl stays the portable path.
 // Kernels are templates over the scalar type, the dimension and the features per level; 0 means
 // "given at run time" (the generic path: any D <= 7, any F <= 8, and float64 for tests).
 #include "neural/encoding/hashgrid_kernels.h"
@@ -21,6 +23,7 @@
 #include "core/base/check.h"
 #include "core/base/huge_pages.h"
 #include "core/base/parallel.h"
+#include "neural/encoding/hashgrid_forward_avx512.h"
 
 namespace nrlab::neural {
 
@@ -28,12 +31,23 @@ namespace {
 
 constexpr int kBlock = 64;        // points per inner block (arrays below live on the stack)
 constexpr int64_t kChunk = 2048;  // points per forward task: one level's reads share cache
+constexpr int64_t kSimdChunk = 8192;  // points per task of the AVX-512 forward (forward_simd)
 constexpr int64_t kReduceGrain = 16384;
 constexpr int kMaxFeatures = 8;
 constexpr int kPrefetchDistance = 8;  // points ahead, for levels whose table exceeds the L2
 constexpr size_t kPrefetchBytes = size_t(512) << 10;
 
 std::atomic<bool> g_force_generic{false};
+std::atomic<bool> g_force_portable{false};
+
+// Whether the forward's weighted sum uses fused multiply-adds (acc = fma(w, v, acc)): yes where
+// the compilation target has FMA (then std::fma is one instruction), else mul then add. The
+// AVX-512 forward is told to round the same way, so that every path gives the same bits.
+#if defined(__FMA__)
+constexpr bool kPortableLoopsFuse = true;
+#else
+constexpr bool kPortableLoopsFuse = false;
+#endif
 
 template <class T>
 struct CellBounds;
@@ -194,7 +208,10 @@ void forward_impl(const HashGridLayout& layout, const T* x, int64_t n, const T* 
           for (int k = 0; k < n_corners; ++k) {
             const T* __restrict v = level_table + size_t(b.idx[k][i]) * F;
             const T wk = b.w[k][i];
-            for (int f = 0; f < F; ++f) acc[f] += wk * v[f];
+            // Fused explicitly where the target has FMA: left to -ffp-contract, GCC fused
+            // some instantiations and not others (D = 3, F = 8 was mul + add).
+            for (int f = 0; f < F; ++f)
+              acc[f] = kPortableLoopsFuse ? std::fma(wk, v[f], acc[f]) : acc[f] + wk * v[f];
           }
           for (int f = 0; f < F; ++f) o[i * out_stride + f] = acc[f];
         }
@@ -330,6 +347,51 @@ void backward_impl(const HashGridLayout& layout, const T* x, int64_t n, const T*
   }
 }
 
+/// The float32 forward through hashgrid_forward_avx512.h (D = 2 or 3, F = 1, 2, 4 or 8):
+/// chunks as in forward_impl, each transposed to [D, m] once for all levels.
+void forward_simd(const HashGridLayout& layout, const float* x, int64_t n, const float* table,
+                  float* out) {
+  const int D = layout.n_dims, F = layout.n_features;
+  std::vector<HashGridSimdLevel> levels(layout.levels.size());
+  for (size_t l = 0; l < levels.size(); ++l) {
+    const HashGridLevel& lv = layout.levels[l];
+    HashGridSimdLevel& s = levels[l];
+    s.table = table + lv.offset * static_cast<size_t>(F);
+    s.scale = lv.scale;
+    s.size = lv.size;
+    for (int d = 0; d < D; ++d) s.strides[d] = lv.strides[d];
+    s.dense = lv.dense;
+    s.prefetch = size_t(lv.size) * F * sizeof(float) > kPrefetchBytes;
+  }
+  HashGridSimdArgs args;
+  args.n_dims = D;
+  args.n_features = F;
+  args.n_levels = layout.n_levels();
+  args.smoothstep = layout.interpolation == HashGridInterpolation::Smoothstep;
+  args.fused_accumulate = kPortableLoopsFuse;
+  args.hash_mask = layout.hashmap_size - 1;
+  args.levels = levels.data();
+  args.out_stride = layout.out_dim();
+  // Larger chunks than forward_impl's: a chunk streams each level's table from the L3 into
+  // the L2 once, so 4x the points per chunk cut that traffic 4x (the output goes through a
+  // level-major scratch, so output rows no longer compete with the table in the L2; chunks of
+  // 8192 measured a few percent faster than 2048). Small batches still get a chunk per thread.
+  const int64_t per_thread = (n + num_threads() - 1) / std::max(1, num_threads());
+  const int64_t chunk =
+      std::min(kSimdChunk, std::max(kChunk, (per_thread + 15) / 16 * 16));
+  parallel_for(n, chunk, [&](int64_t begin, int64_t end, int) {
+    const int64_t m = end - begin;
+    // Per-thread buffers, kept between calls (a fresh 1 MiB scratch per chunk would be an
+    // mmap and 256 page faults each time).
+    thread_local std::vector<float> xs, scratch;
+    xs.resize(static_cast<size_t>(m * D));
+    scratch.resize(static_cast<size_t>(m * args.out_stride));
+    for (int64_t i = 0; i < m; ++i)
+      for (int d = 0; d < D; ++d) xs[size_t(d * m + i)] = x[(begin + i) * D + d];
+    hashgrid_forward_avx512(args, xs.data(), m, scratch.data(), out + begin * args.out_stride);
+  });
+}
+
 template <class T>
 struct Kernels {
   using Forward = void (*)(const HashGridLayout&, const T*, int64_t, const T*, T*);
@@ -343,11 +405,18 @@ constexpr Kernels<T> kernels_for() {
   return {&forward_impl<T, kD, kF>, &backward_impl<T, kD, kF>};
 }
 
-/// The specialized float32 kernels, or the generic ones.
+/// The specialized float32 kernels (the forward with AVX-512 where the CPU has it), or the
+/// generic ones.
 Kernels<float> select_float(int n_dims, int n_features) {
   if (!g_force_generic.load(std::memory_order_relaxed)) {
-#define NRLAB_HASHGRID_CASE(D, F) \
-  if (n_dims == D && n_features == F) return kernels_for<float, D, F>();
+    const bool simd = !g_force_portable.load(std::memory_order_relaxed) &&
+                      hashgrid_simd_supported();
+#define NRLAB_HASHGRID_CASE(D, F)                                     \
+  if (n_dims == D && n_features == F) {                               \
+    Kernels<float> k = kernels_for<float, D, F>();                    \
+    if (simd) k.forward = &forward_simd;                              \
+    return k;                                                         \
+  }
     NRLAB_HASHGRID_CASE(2, 1)
     NRLAB_HASHGRID_CASE(2, 2)
     NRLAB_HASHGRID_CASE(2, 4)
@@ -463,6 +532,15 @@ bool hashgrid_has_fast_path(int n_dims, int n_features) {
 
 void hashgrid_force_generic_path(bool force) {
   g_force_generic.store(force);
+}
+
+void hashgrid_force_portable_path(bool force) {
+  g_force_portable.store(force);
+}
+
+bool hashgrid_simd_forward_active(int n_dims, int n_features) {
+  return hashgrid_has_fast_path(n_dims, n_features) && hashgrid_simd_supported() &&
+         !g_force_generic.load() && !g_force_portable.load();
 }
 
 }  // namespace nrlab::neural

@@ -102,4 +102,12 @@ bool hashgrid_has_fast_path(int n_dims, int n_features);
 /// Test hook: forces float32 calls through the generic loop (to compare it with the fast ones).
 void hashgrid_force_generic_path(bool force);
 
+/// Test hook: keeps the float32 forward off the AVX-512 kernel (hashgrid_forward_avx512.h), on
+/// the portable specialized loops that CPUs without AVX-512 run.
+void hashgrid_force_portable_path(bool force);
+
+/// Whether a float32 forward of (n_dims, n_features) runs the AVX-512 kernel now (the CPU has
+/// it, the pair has a fast path and no hook above forces another path).
+bool hashgrid_simd_forward_active(int n_dims, int n_features);
+
 }  // namespace nrlab::neural

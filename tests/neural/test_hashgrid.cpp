@@ -5,6 +5,8 @@
 // counts, config errors and documentation.
 // nrlab-test-labels: unit
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <regex>
@@ -267,6 +269,113 @@ TEST(HashGrid, ReferenceIndicesStayInBounds) {
       EXPECT_LT(rows.max().item<int64_t>(), int64_t(h->layout.levels[lv].size));
     }
   }
+}
+
+// --- Fast forward against the generic loop, bit for bit -------------------------------------
+
+/// [n, dims] float32 points for the bit-for-bit comparisons: test_points() (uniform, 0, 1,
+/// 1 - ulp, outside the unit cube), then rows with NaN and infinities, then rows whose
+/// coordinates lie exactly on a cell border of some level (x * s + 0.5 an integer).
+std::vector<float> bitwise_test_points(const HashGridLayout& l, int64_t n) {
+  torch::Tensor t = test_points(n, l.n_dims);
+  std::vector<float> x(t.data_ptr<float>(), t.data_ptr<float>() + n * l.n_dims);
+  const float kInf = std::numeric_limits<float>::infinity();
+  const float bad[] = {std::nanf(""), kInf, -kInf, -std::nanf("")};
+  int64_t row = n / 4;
+  for (float v : bad)
+    for (int d = 0; d < l.n_dims && row < n; ++d, ++row) x[size_t(row * l.n_dims + d)] = v;
+  Pcg32 rng(11, 5);
+  for (row = n / 2; row < n; row += 3)
+    for (int d = 0; d < l.n_dims; ++d) {
+      if (rng.next_u32() % 3 == 0) continue;
+      const HashGridLevel& lv = l.levels[rng.next_u32() % uint32_t(l.n_levels())];
+      const double k = double(rng.next_u32() % (lv.resolution + 1));
+      float v = static_cast<float>((k - 0.5) / lv.scale);
+      // The float nearest to the border may miss it by an ulp or two: step onto it if we can.
+      for (int step = 0; step < 8; ++step) {
+        const float p = std::fma(v, lv.scale, 0.5f);
+        if (p == std::floor(p)) break;
+        v = std::nextafter(v, p < float(k) ? kInf : -kInf);
+      }
+      x[size_t(row * l.n_dims + d)] = v;
+    }
+  return x;
+}
+
+/// Counts the elements whose bits differ (two NaNs count as equal whatever their payloads).
+int64_t count_bit_differences(const std::vector<float>& a, const std::vector<float>& b,
+                              int64_t* first) {
+  int64_t n_diff = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (std::isnan(a[i]) && std::isnan(b[i])) continue;
+    if (std::memcmp(&a[i], &b[i], sizeof(float)) != 0 && n_diff++ == 0) *first = int64_t(i);
+  }
+  return n_diff;
+}
+
+TEST(HashGrid, FastForwardIsBitIdenticalToTheGenericLoop) {
+  // Every (D, F) with a fast path, both interpolations; small tables so that both dense and
+  // hashed levels occur; an odd n (not a multiple of any vector width) over several parallel
+  // chunks; 1 and 2 threads. The fast forward is the AVX-512 kernel on CPUs that have it (and
+  // then the portable specialized loops are checked too), else the portable loops.
+  const bool simd = hashgrid_simd_forward_active(3, 2);
+  if (!simd) std::printf("note: no AVX-512 forward on this CPU; checking the portable loops\n");
+  const int saved = num_threads();
+  for (int dims : {2, 3})
+    for (int features : {1, 2, 4, 8})
+      for (auto interp : {HashGridInterpolation::Linear, HashGridInterpolation::Smoothstep}) {
+        ASSERT_TRUE(hashgrid_has_fast_path(dims, features));
+        Case c{dims, features, 7, dims == 2 ? 10 : 12, 3, 1.9f, interp};
+        SCOPED_TRACE(describe(c));
+        HashGridLayout l =
+            make_hashgrid_layout(c.dims, c.features, c.levels, c.log2_t, c.base, c.b, c.interp);
+        int n_dense = 0;
+        for (const auto& lv : l.levels) n_dense += lv.dense ? 1 : 0;
+        ASSERT_GE(n_dense, 2);
+        ASSERT_LE(n_dense, l.n_levels() - 2);
+        const int64_t n = 4099;
+        const std::vector<float> x = bitwise_test_points(l, n);
+        torch::Tensor t = random_table(l);
+        const float* table = t.data_ptr<float>();
+        const size_t out_size = size_t(n * l.out_dim());
+        auto forward = [&](int threads, bool generic, bool portable) {
+          set_num_threads(threads);
+          hashgrid_force_generic_path(generic);
+          hashgrid_force_portable_path(portable);
+          std::vector<float> y(out_size, -7.f);
+          hashgrid_forward(l, x.data(), n, table, y.data());
+          hashgrid_force_generic_path(false);
+          hashgrid_force_portable_path(false);
+          return y;
+        };
+        const std::vector<float> generic = forward(1, true, false);
+        struct Run {
+          const char* what;
+          std::vector<float> y;
+        };
+        std::vector<Run> runs = {{"fast, 1 thread", forward(1, false, false)},
+                                 {"fast, 2 threads", forward(2, false, false)}};
+        if (simd) runs.push_back({"portable, 1 thread", forward(1, false, true)});
+        for (const Run& r : runs) {
+          int64_t first = -1;
+          const int64_t n_diff = count_bit_differences(r.y, generic, &first);
+          EXPECT_EQ(n_diff, 0) << r.what << ": first at point " << first / l.out_dim()
+                               << ", feature " << first % l.out_dim() << ": "
+                               << r.y[size_t(std::max<int64_t>(first, 0))] << " vs "
+                               << generic[size_t(std::max<int64_t>(first, 0))];
+        }
+        // The NaN rows really are NaN, the others finite (so the NaN rule above hides nothing).
+        int64_t n_nan_rows = 0;
+        for (int64_t i = 0; i < n; ++i) {
+          bool row_nan = false;
+          for (int d = 0; d < dims; ++d) row_nan = row_nan || !std::isfinite(x[size_t(i * dims + d)]);
+          for (int j = 0; j < l.out_dim(); ++j)
+            ASSERT_EQ(std::isnan(generic[size_t(i * l.out_dim() + j)]), row_nan) << "point " << i;
+          n_nan_rows += row_nan;
+        }
+        EXPECT_GE(n_nan_rows, 4);
+      }
+  set_num_threads(saved);
 }
 
 // --- Float64: finite differences ------------------------------------------------------------

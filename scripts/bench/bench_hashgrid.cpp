@@ -166,6 +166,34 @@ int run_hashgrid_bench(const HashGridBenchOptions& o) {
         std::fflush(stdout);
         rows.push_back(r);
       }
+    // The fused forward by code path, side by side: the generic loop (any D and F), the
+    // portable specialized loops (what CPUs without AVX-512 run) and the AVX-512 kernel.
+    {
+      struct ForwardPath {
+        const char* name;
+        bool generic, portable;
+      };
+      std::vector<ForwardPath> paths = {{"generic loop", true, false},
+                                        {"portable fast path", false, true}};
+      if (neural::hashgrid_simd_forward_active(o.n_dims, o.n_features))
+        paths.push_back({"AVX-512 fast path", false, false});
+      std::printf("  forward by code path (fused M/s, critical path in parentheses):\n");
+      for (const ForwardPath& path : paths) {
+        std::string figures;
+        for (int threads : o.thread_counts) {
+          set_num_threads(threads);
+          neural::hashgrid_force_generic_path(path.generic);
+          neural::hashgrid_force_portable_path(path.portable);
+          const PassTiming t = measure_pass(Pass::Forward, fused, layout, o.batch, o.repetitions);
+          neural::hashgrid_force_generic_path(false);
+          neural::hashgrid_force_portable_path(false);
+          figures += format("  {} thread{}: {:7.3f} ({:7.3f})", threads, threads == 1 ? " " : "s",
+                            t.wall, t.critical);
+        }
+        std::printf("    %-20s%s\n", path.name, figures.c_str());
+        std::fflush(stdout);
+      }
+    }
     // 2-thread scaling of the fused passes, by the wall clock and by the critical path.
     std::string wall, critical;
     for (Pass pass : {Pass::Forward, Pass::Backward, Pass::ForwardBackward}) {

@@ -1,7 +1,8 @@
 // `nrlab bench hashgrid`: samples/s of the fused hash-grid encoding (neural/encoding/hashgrid)
 // for forward, backward and forward + backward, against the plain-LibTorch reference
 // (hashgrid_reference.h) measured in the same run, with 1 and 2 threads, at two table sizes.
-// Prints the ratio fused / reference and the 2-thread scaling.
+// Prints the ratio fused / reference and the 2-thread scaling, and the fused forward of each
+// code path (generic loop, portable specialized loops, AVX-512 kernel) side by side.
 #pragma once
 
 #include <cstdint>

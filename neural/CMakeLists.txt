@@ -18,3 +18,8 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/network/fused_mlp_kernel
 # the same bits (GCC fuses multiply-adds differently in differently shaped loops).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/optim/adam_kernels.cpp PROPERTIES
   SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
+# The AVX-512 forward (runtime dispatch; its kernels carry target attributes) spells out every
+# fused multiply-add itself: -ffp-contract=off keeps GCC from fusing any other mul and add, so
+# that it rounds exactly as the portable loops do.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/encoding/hashgrid_forward_avx512.cpp
+  PROPERTIES SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-fno-trapping-math;-ffp-contract=off")

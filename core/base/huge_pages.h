@@ -14,7 +14,9 @@ inline constexpr size_t kHugePageMinBytes = size_t(1) << 20;
 
 /// Uninitialised memory for `bytes` bytes, 64-byte aligned (2 MiB aligned and advised for
 /// huge pages when bytes >= kHugePageMinBytes). Throws std::bad_alloc. Free with
-/// huge_page_free().
+/// huge_page_free(). The last few freed huge-page blocks (up to 4, 1 GiB) are kept and handed
+/// out again for the same rounded size, so a buffer allocated every step (hash-grid
+/// gradients) pays its page faults once.
 void* huge_page_alloc(size_t bytes);
 void huge_page_free(void* p) noexcept;
 

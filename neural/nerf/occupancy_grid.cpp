@@ -7,6 +7,7 @@
 #include "core/base/check.h"
 #include "core/base/error.h"
 #include "core/base/format.h"
+#include "core/base/parallel.h"
 
 namespace nrlab::neural {
 
@@ -128,15 +129,49 @@ MarchedSamples OccupancyGrid::march(const float* origins, const float* direction
                                     const MarchOptions& mo) const {
   NR_CHECK_MSG(mo.steps_per_diagonal > 0 && mo.max_samples_per_ray > 0,
                "march: steps_per_diagonal and max_samples_per_ray must be positive");
+  // Chunks of rays marched in parallel, then joined in ray order: the same samples as one
+  // serial march, for any thread count.
+  constexpr int64_t kRaysPerChunk = 256;
+  const int64_t n_chunks = (n + kRaysPerChunk - 1) / kRaysPerChunk;
+  std::vector<MarchedSamples> parts(static_cast<size_t>(n_chunks));
+  parallel_for(n_chunks, 1, [&](int64_t begin, int64_t end, int) {
+    for (int64_t c = begin; c < end; ++c)
+      march_rays(origins, directions, c * kRaysPerChunk, std::min(n, (c + 1) * kRaysPerChunk), mo,
+                 parts[static_cast<size_t>(c)]);
+  });
   MarchedSamples out;
   out.rays.resize(static_cast<size_t>(2 * n));
+  int64_t total = 0;
+  for (const MarchedSamples& p : parts) total += p.size();
+  out.positions.reserve(static_cast<size_t>(3 * total));
+  out.t.reserve(static_cast<size_t>(total));
+  out.dt.reserve(static_cast<size_t>(total));
+  out.ray_index.reserve(static_cast<size_t>(total));
+  for (int64_t c = 0; c < n_chunks; ++c) {
+    const MarchedSamples& p = parts[static_cast<size_t>(c)];
+    const int64_t offset = out.size(), first_ray = c * kRaysPerChunk;
+    for (size_t i = 0; i < p.rays.size() / 2; ++i) {
+      out.rays[static_cast<size_t>(2 * first_ray) + 2 * i] = p.rays[2 * i] + offset;
+      out.rays[static_cast<size_t>(2 * first_ray) + 2 * i + 1] = p.rays[2 * i + 1];
+    }
+    out.positions.insert(out.positions.end(), p.positions.begin(), p.positions.end());
+    out.t.insert(out.t.end(), p.t.begin(), p.t.end());
+    out.dt.insert(out.dt.end(), p.dt.begin(), p.dt.end());
+    out.ray_index.insert(out.ray_index.end(), p.ray_index.begin(), p.ray_index.end());
+  }
+  return out;
+}
+
+void OccupancyGrid::march_rays(const float* origins, const float* directions, int64_t begin,
+                               int64_t end, const MarchOptions& mo, MarchedSamples& out) const {
+  out.rays.resize(static_cast<size_t>(2 * (end - begin)));
   const Bounds3f& box = m_options.box;
   const float step = length(box.diagonal()) / static_cast<float>(mo.steps_per_diagonal);
   const int res = static_cast<int>(m_res);
-  for (int64_t r = 0; r < n; ++r) {
+  for (int64_t r = begin; r < end; ++r) {
     const Vec3f o(origins[3 * r], origins[3 * r + 1], origins[3 * r + 2]);
     const Vec3f d(directions[3 * r], directions[3 * r + 1], directions[3 * r + 2]);
-    out.rays[static_cast<size_t>(2 * r)] = out.size();
+    out.rays[static_cast<size_t>(2 * (r - begin))] = out.size();
     int64_t count = 0;
     float t0 = 0, t1 = 0;
     if (length(d) > 0 && box.intersect(o, d, std::max(0.f, mo.near), kInfinity, &t0, &t1)) {
@@ -170,9 +205,8 @@ MarchedSamples OccupancyGrid::march(const float* origins, const float* direction
         t += std::max(1.f, k) * step;
       }
     }
-    out.rays[static_cast<size_t>(2 * r + 1)] = count;
+    out.rays[static_cast<size_t>(2 * (r - begin) + 1)] = count;
   }
-  return out;
 }
 
 }  // namespace nrlab::neural

@@ -71,11 +71,15 @@ class OccupancyGrid {
   void set_state(const std::vector<float>& densities, int updates);
   const OccupancyGridOptions& options() const { return m_options; }
 
-  /// Marches `n` rays (origins and unit directions interleaved xyz) through occupied cells.
+  /// Marches `n` rays (origins and unit directions interleaved xyz) through occupied cells, in
+  /// parallel chunks of rays (the same samples for any thread count).
   MarchedSamples march(const float* origins, const float* directions, int64_t n,
                        const MarchOptions& options = {}) const;
 
  private:
+  /// Rays [begin, end) into `out` (its `rays` rows are relative to `out`, ray_index absolute).
+  void march_rays(const float* origins, const float* directions, int64_t begin, int64_t end,
+                  const MarchOptions& options, MarchedSamples& out) const;
   size_t index(int x, int y, int z) const {
     return (static_cast<size_t>(z) * m_res + static_cast<size_t>(y)) * m_res + static_cast<size_t>(x);
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/base/error.h"
+#include "core/base/parallel.h"
 #include "neural/nerf/occupancy_grid.h"
 #include "tests/testing/testing.h"
 
@@ -132,6 +133,51 @@ TEST(OccupancyGrid, MarchingSkipsEmptySpaceButNeverTheSurface) {
   EXPECT_EQ(m.size(), 0);
   EXPECT_EQ(m.rays[1], 0);
   EXPECT_EQ(m.rays[3], 0);
+}
+
+TEST(OccupancyGrid, ParallelMarchingGivesTheSamplesOfOneRayAtATime) {
+  // Enough rays for many parallel chunks: the joined result must equal marching each ray on
+  // its own (offsets, ray indices, positions), with 1 and 2 threads.
+  OccupancyGrid grid(options(32));
+  Pcg32 rng(3, 4);
+  for (int i = 0; i < 3; ++i) grid.update(sphere_density, rng);
+  const int n = 1500;
+  std::vector<float> o(3 * n), d(3 * n);
+  Pcg32 pick(7, 8);
+  for (int r = 0; r < n; ++r) {
+    const Vec3f origin = normalize(Vec3f(pick.next_float() - 0.5f, pick.next_float() - 0.5f, pick.next_float() - 0.5f)) * 3.f;
+    const Vec3f dir = normalize(Vec3f(pick.next_float() - 0.5f, pick.next_float() - 0.5f, pick.next_float() - 0.5f) - origin);
+    for (int a = 0; a < 3; ++a) {
+      o[3 * r + a] = origin[a];
+      d[3 * r + a] = dir[a];
+    }
+  }
+  MarchOptions mo;
+  mo.steps_per_diagonal = 256;
+  const int saved = num_threads();
+  for (int threads : {1, 2}) {
+    set_num_threads(threads);
+    const MarchedSamples all = grid.march(o.data(), d.data(), n, mo);
+    int64_t expected_first = 0;
+    int64_t nonempty = 0;
+    for (int r = 0; r < n; ++r) {
+      const MarchedSamples one = grid.march(&o[3 * r], &d[3 * r], 1, mo);
+      ASSERT_EQ(all.rays[2 * r], expected_first) << "ray " << r;
+      ASSERT_EQ(all.rays[2 * r + 1], one.size()) << "ray " << r;
+      for (int64_t k = 0; k < one.size(); ++k) {
+        const size_t i = static_cast<size_t>(expected_first + k);
+        ASSERT_EQ(all.ray_index[i], r);
+        ASSERT_EQ(all.t[i], one.t[static_cast<size_t>(k)]);
+        ASSERT_EQ(all.dt[i], one.dt[static_cast<size_t>(k)]);
+        for (int a = 0; a < 3; ++a) ASSERT_EQ(all.positions[3 * i + a], one.positions[3 * static_cast<size_t>(k) + a]);
+      }
+      expected_first += one.size();
+      nonempty += one.size() > 0;
+    }
+    EXPECT_EQ(all.size(), expected_first);
+    EXPECT_GT(nonempty, n / 4);
+  }
+  set_num_threads(saved);
 }
 
 TEST(OccupancyGrid, BeforeAnyUpdateEveryStepIsSampledAndNaNNeverOccupies) {

@@ -6,6 +6,7 @@
 #include "core/base/check.h"
 #include "core/base/format.h"
 #include "core/base/fs.h"
+#include "core/base/huge_pages.h"
 #include "core/base/log.h"
 #include "core/base/parallel.h"
 #include "core/base/progress.h"
@@ -190,6 +191,37 @@ TEST(Log, CountsWarningsEvenWhenSilenced) {
   EXPECT_EQ(first_warnings().front(), "first 1");
   EXPECT_EQ(parse_log_level("debug"), LogLevel::Debug);
   EXPECT_THROW(parse_log_level("loud"), ConfigError);
+}
+
+}  // namespace
+}  // namespace nrlab
+
+namespace nrlab {
+namespace {
+
+TEST(HugePages, AFreedBlockIsHandedOutAgainForTheSameSize) {
+  const size_t big = (size_t(3) << 20) + 123;
+  void* a = huge_page_alloc(big);
+  ASSERT_NE(a, nullptr);
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(a) % (size_t(2) << 20), 0u);
+  static_cast<char*>(a)[big - 1] = 1;
+  huge_page_free(a);
+  void* b = huge_page_alloc(big - 100);  // the same 2 MiB-rounded size
+  EXPECT_EQ(a, b);
+  void* c = huge_page_alloc(big);  // the cached block is taken: a new one
+  EXPECT_NE(b, c);
+  huge_page_free(b);
+  huge_page_free(c);
+  // Small blocks are plain aligned allocations, freed at once.
+  void* s = huge_page_alloc(100);
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(s) % 64, 0u);
+  huge_page_free(s);
+  huge_page_free(nullptr);
+  // More freed blocks than the cache keeps: the oldest go back to the system (no leak to
+  // observe here; the calls must simply stay valid).
+  std::vector<void*> blocks;
+  for (int i = 0; i < 8; ++i) blocks.push_back(huge_page_alloc((size_t(2) << 20) * (i + 1)));
+  for (void* p : blocks) huge_page_free(p);
 }
 
 }  // namespace

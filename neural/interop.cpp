@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include "core/base/check.h"
+#include "core/base/huge_pages.h"
 #include "core/base/parallel.h"
 #include "core/base/strings.h"
 #include "core/base/version.h"
@@ -89,6 +90,16 @@ void init_runtime() {
       }
     });
   });
+}
+
+torch::Tensor empty_large(at::IntArrayRef sizes, const torch::Tensor& like) {
+  int64_t numel = 1;
+  for (int64_t s : sizes) numel *= s;
+  const size_t bytes = size_t(numel) * like.element_size();
+  if (bytes < kHugePageMinBytes) return torch::empty(sizes, like.options());
+  void* p = huge_page_alloc(bytes);
+  return torch::from_blob(
+      p, sizes, [](void* q) { huge_page_free(q); }, like.options());
 }
 
 }  // namespace nrlab::neural

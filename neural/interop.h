@@ -12,6 +12,12 @@
 
 namespace nrlab::neural {
 
+/// An uninitialised tensor with like's dtype; one of at least 1 MiB lives in huge pages
+/// (core/base/huge_pages.h: a fresh 54 MiB buffer costs 240 ms of page faults with 4 KiB pages
+/// on the development VMs) from the reusable block cache, so a buffer allocated every step
+/// (gradients, saved activations) costs its page faults once.
+torch::Tensor empty_large(at::IntArrayRef sizes, const torch::Tensor& like);
+
 /// [H, W, C] float32 tensor (a copy) of an image.
 torch::Tensor image_to_tensor(const Image& image);
 /// An image from a [H, W, C] (C in 1..4) or [H, W] float tensor of any device or dtype.

@@ -19,19 +19,6 @@ using torch::autograd::variable_list;
 // is 2^-24), and the cell arithmetic assumes it is far below 2^31.
 constexpr double kMaxResolution = double(1 << 24);
 
-/// An uninitialised tensor; large ones in huge pages (core/base/huge_pages.h: a fresh 54 MiB
-/// table gradient costs 240 ms of page faults with 4 KiB pages on the development VMs, several
-/// times the backward pass itself).
-torch::Tensor empty_large(at::IntArrayRef sizes, const torch::Tensor& like) {
-  int64_t numel = 1;
-  for (int64_t s : sizes) numel *= s;
-  const size_t bytes = size_t(numel) * like.element_size();
-  if (bytes < kHugePageMinBytes) return torch::empty(sizes, like.options());
-  void* p = huge_page_alloc(bytes);
-  return torch::from_blob(
-      p, sizes, [](void* q) { huge_page_free(q); }, like.options());
-}
-
 /// Checks the tensors handed to the fused op (module boundary).
 void check_inputs(const HashGridLayout& layout, const torch::Tensor& x,
                   const torch::Tensor& table) {

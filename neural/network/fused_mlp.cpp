@@ -50,7 +50,7 @@ struct FusedMlpFunction : public torch::autograd::Function<FusedMlpFunction> {
     const FusedMlpLayout& l = holder->layout;
     torch::Tensor x = x_in.contiguous();
     std::vector<torch::Tensor> w = contiguous(weights_in), b = contiguous(biases_in);
-    torch::Tensor saved = torch::empty({x.size(0) * l.saved_per_sample}, x.options());
+    torch::Tensor saved = empty_large({x.size(0) * l.saved_per_sample}, x);
     torch::Tensor y = run_forward(l, x, w, b, saved);
     std::vector<torch::Tensor> keep = {x, saved};
     keep.insert(keep.end(), w.begin(), w.end());

@@ -205,6 +205,7 @@ class Nerf final : public Method {
     out.counts.emplace_back("rays", static_cast<double>(rs.rays));
     out.counts.emplace_back("samples", static_cast<double>(rs.samples));
     out.counts.emplace_back("live_samples", static_cast<double>(rs.live_samples));
+    out.counts.emplace_back("density_samples", static_cast<double>(rs.evaluated));
     out.stats.emplace_back("samples_per_ray", static_cast<double>(rs.samples) / rays);
     out.stats.emplace_back("live_samples_per_ray", static_cast<double>(rs.live_samples) / rays);
     // Next batch: as many rays as the budget holds at this step's live samples per ray.
@@ -312,8 +313,9 @@ class Nerf final : public Method {
   /// What one render_rays() call did.
   struct RenderStats {
     int64_t rays = 0;          ///< rays rendered (the result's rows)
-    int64_t samples = 0;       ///< marched samples of those rays (density evaluated)
+    int64_t samples = 0;       ///< marched samples of those rays
     int64_t live_samples = 0;  ///< samples in front of each ray's termination point
+    int64_t evaluated = 0;     ///< samples whose density was evaluated (live ones and a few behind)
   };
 
   /// Keeps the leading rays whose `counts` fit in `budget` (at least one); returns how many.
@@ -327,11 +329,12 @@ class Nerf final : public Method {
 
   /// Marches, evaluates the fields and composites: [R, 3] colours.
   ///
-  /// Work goes only where it counts. The density is first evaluated without gradients at every
-  /// marched sample, which says where each ray's transmittance falls below the termination
-  /// threshold; samples behind that point change neither the image nor any gradient, so only
-  /// the ones in front ("live") get a colour and, in training, the gradient pass (instant-ngp
-  /// compacts its batches the same way). Gradient-free passes run in blocks of kBlock samples.
+  /// Work goes only where it counts. The density is first evaluated without gradients, front to
+  /// back in rounds, until each ray's transmittance falls below the termination threshold;
+  /// samples behind that point change neither the image nor any gradient, so they are not
+  /// evaluated at all, and only the ones in front ("live") get a colour and, in training, the
+  /// gradient pass (instant-ngp marches and compacts the same way). Gradient-free passes run in
+  /// blocks of kBlock samples.
   /// With a sample budget (training), the leading rays whose live samples fit in it are kept
   /// (at least one; marched samples are capped at 4x the budget first): the result has
   /// stats->rays rows.
@@ -368,34 +371,70 @@ class Nerf final : public Method {
     torch::Tensor rays = torch::from_blob(s.rays.data(), {n_rays, 2}, torch::kInt64).clone();
     clock.lap(phase.samples);
 
-    // 1. Densities (and, when evaluating, the geometry features) everywhere, no gradient.
+    // 1. Densities (and, when evaluating, the geometry features) without gradients, front to
+    // back in rounds: each round evaluates the next samples (16, then 32, 64, ...) of the rays
+    // still visible, and the transmittance, accumulated with the compositing's own arithmetic,
+    // says which rays are done. Samples behind a ray's termination point are never evaluated.
     // In training the position encodings are kept: the live samples' gradient pass reuses them.
-    torch::Tensor sigma_all = torch::empty({n}), geometry_all, encoded_all;
+    torch::Tensor sigma_all = torch::zeros({n}), geometry_all, encoded_all;
     if (!training) geometry_all = torch::empty({n, NerfModel::kGeometryFeatures});
-    torch::Tensor used;
+    std::vector<int64_t> live_counts(static_cast<size_t>(n_rays), 0), evaluated(static_cast<size_t>(n_rays), 0);
+    std::vector<double> transmittance(static_cast<size_t>(n_rays), 1.0);
+    std::vector<int64_t> active;
+    for (int64_t r = 0; r < n_rays; ++r)
+      if (counts[static_cast<size_t>(r)] > 0) active.push_back(r);
+    int64_t n_evaluated = 0;
     {
       torch::NoGradGuard no_grad;
-      for (int64_t b = 0; b < n; b += kBlock) {
-        const int64_t c = std::min(kBlock, n - b);
-        torch::Tensor encoded = m_model->encode_position(x.narrow(0, b, c));
-        if (training) {
-          if (!encoded_all.defined()) encoded_all = torch::empty({n, encoded.size(1)});
-          encoded_all.narrow(0, b, c).copy_(encoded);
+      const float* sp = sigma_all.data_ptr<float>();
+      const float* dtp = s.dt.data();
+      const double min_t = co.min_transmittance;
+      for (int64_t round_samples = 16; !active.empty(); round_samples *= 2) {
+        std::vector<int64_t> idx;
+        for (int64_t r : active) {
+          const size_t q = static_cast<size_t>(r);
+          const int64_t first = s.rays[2 * q], to = std::min(counts[q], evaluated[q] + round_samples);
+          for (int64_t j = evaluated[q]; j < to; ++j) idx.push_back(first + j);
+          evaluated[q] = to;
         }
-        auto [sigma, geometry] = m_model->density_from(encoded);
-        sigma_all.narrow(0, b, c).copy_(sigma);
-        if (!training) geometry_all.narrow(0, b, c).copy_(geometry);
+        n_evaluated += static_cast<int64_t>(idx.size());
+        const torch::Tensor index = torch::from_blob(idx.data(), {static_cast<int64_t>(idx.size())}, torch::kInt64);
+        for (int64_t b = 0; b < index.size(0); b += kBlock) {
+          const torch::Tensor block = index.narrow(0, b, std::min(kBlock, index.size(0) - b));
+          torch::Tensor encoded = m_model->encode_position(x.index_select(0, block));
+          if (training) {
+            if (!encoded_all.defined()) encoded_all = torch::empty({n, encoded.size(1)});
+            encoded_all.index_copy_(0, block, encoded);
+          }
+          auto [sigma, geometry] = m_model->density_from(encoded);
+          sigma_all.index_copy_(0, block, sigma);
+          if (!training) geometry_all.index_copy_(0, block, geometry);
+        }
+        clock.lap(phase.density);
+        // composite()'s loop: sample k counts while the transmittance in front of it is >= min_t.
+        std::vector<uint8_t> more(active.size(), 0);
+        parallel_for(static_cast<int64_t>(active.size()), 256, [&](int64_t begin, int64_t end, int) {
+          for (int64_t a = begin; a < end; ++a) {
+            const size_t q = static_cast<size_t>(active[static_cast<size_t>(a)]);
+            const int64_t first = s.rays[2 * q];
+            int64_t k = live_counts[q];
+            double trans = transmittance[q];
+            for (; k < evaluated[q] && trans >= min_t; ++k)
+              trans *= 1 + std::expm1(-static_cast<double>(sp[first + k]) * dtp[first + k]);
+            live_counts[q] = k;
+            transmittance[q] = trans;
+            more[static_cast<size_t>(a)] = k < counts[q] && trans >= min_t;
+          }
+        });
+        std::vector<int64_t> next;
+        for (size_t a = 0; a < active.size(); ++a)
+          if (more[a]) next.push_back(active[a]);
+        active.swap(next);
+        clock.lap(phase.termination);
       }
-      clock.lap(phase.density);
-      // 2. Where each ray terminates (colours do not change the transmittance).
-      const torch::Tensor bg = background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
-      used = composite(sigma_all, torch::zeros({n, 3}), t, dt, rays, bg, co).samples_used.contiguous();
-      clock.lap(phase.termination);
     }
 
     // 3. The live samples: the front `used` samples of each ray, within the budget.
-    const int64_t* up = used.data_ptr<int64_t>();
-    std::vector<int64_t> live_counts(up, up + n_rays);
     if (sample_budget > 0) n_rays = leading_rays_within(live_counts, sample_budget);
     int64_t n_live = 0, n_marched = 0;
     for (int64_t r = 0; r < n_rays; ++r) {
@@ -411,7 +450,7 @@ class Nerf final : public Method {
       lr[2 * r + 1] = count;
       for (int64_t j = 0; j < count; ++j) ip[k++] = first + j;
     }
-    if (stats) *stats = {n_rays, n_marched, n_live};
+    if (stats) *stats = {n_rays, n_marched, n_live, n_evaluated};
     const torch::Tensor background = background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
     const torch::Tensor t_live = t.index_select(0, index), dt_live = dt.index_select(0, index);
     clock.lap(phase.gather);

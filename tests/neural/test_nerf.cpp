@@ -29,11 +29,14 @@ Config smoke_config(const std::vector<std::string>& overrides = {}) {
   return cfg;
 }
 
-double psnr_of(const EvalOutput& e) {
+/// An evaluation's metric by name (-1 when missing).
+double metric_of(const EvalOutput& e, const std::string& name) {
   for (const auto& [k, v] : e.metrics)
-    if (k == "psnr") return v;
+    if (k == name) return v;
   return -1;
 }
+double psnr_of(const EvalOutput& e) { return metric_of(e, "psnr"); }
+double ssim_of(const EvalOutput& e) { return metric_of(e, "ssim"); }
 
 TEST(Nerf, TrainingOnTheTinyDatasetBeatsTheUntrainedModelByAWideMargin) {
   set_log_level(LogLevel::Warn);
@@ -52,12 +55,6 @@ TEST(Nerf, TrainingOnTheTinyDatasetBeatsTheUntrainedModelByAWideMargin) {
   EXPECT_LT(before, 18);
   EXPECT_GT(after, before + 10) << "before " << before << " dB, after " << after << " dB";
   EXPECT_GT(after, 26);
-}
-
-double ssim_of(const EvalOutput& e) {
-  for (const auto& [k, v] : e.metrics)
-    if (k == "ssim") return v;
-  return -1;
 }
 
 // The fused MLP is the default; LibTorch's layers are the reference. Both start from the same

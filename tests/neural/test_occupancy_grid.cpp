@@ -71,14 +71,12 @@ TEST(OccupancyGrid, NeverCullsTheSurfaceOfAKnownSphere) {
   EXPECT_FALSE(grid.occupied_at(Vec3f(3.f, 0.f, 0.f))) << "outside the box";
 }
 
-TEST(OccupancyGrid, MarchingSkipsEmptySpaceButNeverTheSurface) {
-  OccupancyGrid grid(options(32));
-  Pcg32 rng(3, 4);
-  for (int i = 0; i < 5; ++i) grid.update(sphere_density, rng);
-  // Rays from a sphere of radius 3 at random points of the box, some of which miss the sphere.
-  const int n = 400;
-  std::vector<float> o(3 * n), d(3 * n);
-  Pcg32 pick(5, 6);
+/// n rays from a sphere of radius 3 towards random points of [-0.8, 0.8]^3 (some miss the
+/// sphere), origins and directions interleaved xyz.
+void random_rays(int n, uint64_t seed, std::vector<float>& o, std::vector<float>& d) {
+  o.resize(3 * static_cast<size_t>(n));
+  d.resize(3 * static_cast<size_t>(n));
+  Pcg32 pick(seed, seed + 1);
   for (int r = 0; r < n; ++r) {
     Vec3f origin(pick.next_float() * 2 - 1, pick.next_float() * 2 - 1, pick.next_float() * 2 - 1);
     origin = normalize(origin) * 3.f;
@@ -89,6 +87,15 @@ TEST(OccupancyGrid, MarchingSkipsEmptySpaceButNeverTheSurface) {
       d[3 * r + a] = dir[a];
     }
   }
+}
+
+TEST(OccupancyGrid, MarchingSkipsEmptySpaceButNeverTheSurface) {
+  OccupancyGrid grid(options(32));
+  Pcg32 rng(3, 4);
+  for (int i = 0; i < 5; ++i) grid.update(sphere_density, rng);
+  const int n = 400;
+  std::vector<float> o, d;
+  random_rays(n, 5, o, d);
   MarchOptions mo;
   mo.steps_per_diagonal = 256;
   MarchedSamples s = grid.march(o.data(), d.data(), n, mo);
@@ -142,16 +149,8 @@ TEST(OccupancyGrid, ParallelMarchingGivesTheSamplesOfOneRayAtATime) {
   Pcg32 rng(3, 4);
   for (int i = 0; i < 3; ++i) grid.update(sphere_density, rng);
   const int n = 1500;
-  std::vector<float> o(3 * n), d(3 * n);
-  Pcg32 pick(7, 8);
-  for (int r = 0; r < n; ++r) {
-    const Vec3f origin = normalize(Vec3f(pick.next_float() - 0.5f, pick.next_float() - 0.5f, pick.next_float() - 0.5f)) * 3.f;
-    const Vec3f dir = normalize(Vec3f(pick.next_float() - 0.5f, pick.next_float() - 0.5f, pick.next_float() - 0.5f) - origin);
-    for (int a = 0; a < 3; ++a) {
-      o[3 * r + a] = origin[a];
-      d[3 * r + a] = dir[a];
-    }
-  }
+  std::vector<float> o, d;
+  random_rays(n, 7, o, d);
   MarchOptions mo;
   mo.steps_per_diagonal = 256;
   const int saved = num_threads();

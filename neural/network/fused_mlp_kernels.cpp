@@ -236,13 +236,12 @@ struct Plan {
 /// One thread's tile buffers.
 template <class T>
 struct Scratch {
-  std::vector<T> x, h0, h1, z, out;
+  std::vector<T> x, h0, h1, out;
   explicit Scratch(const FusedMlpLayout& l) {
     const int pmax = *std::max_element(l.padded.begin(), l.padded.end());
     x.assign(static_cast<size_t>(kTile) * l.padded[0], T(0));
     h0.assign(static_cast<size_t>(kTile) * pmax, T(0));
     h1.assign(static_cast<size_t>(kTile) * pmax, T(0));
-    z.assign(static_cast<size_t>(kTile) * pmax, T(0));
     out.assign(static_cast<size_t>(kTile) * pmax, T(0));
   }
 };

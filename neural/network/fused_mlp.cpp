@@ -27,7 +27,14 @@ std::vector<torch::Tensor> contiguous(torch::TensorList list) {
   return out;
 }
 
-/// Runs the forward kernel; `saved` is undefined for inference.
+/// Runs the forward kernel in T; `saved` is undefined for inference.
+template <class T>
+void forward_in(const FusedMlpLayout& l, const torch::Tensor& x, const std::vector<torch::Tensor>& w,
+                const std::vector<torch::Tensor>& b, const torch::Tensor& saved, torch::Tensor& y) {
+  fused_mlp_forward(l, params_of<T>(w, b), x.data_ptr<T>(), x.size(0), y.data_ptr<T>(),
+                    saved.defined() ? saved.data_ptr<T>() : nullptr);
+}
+
 torch::Tensor run_forward(const FusedMlpLayout& l, const torch::Tensor& x,
                           const std::vector<torch::Tensor>& w, const std::vector<torch::Tensor>& b,
                           const torch::Tensor& saved) {
@@ -35,12 +42,23 @@ torch::Tensor run_forward(const FusedMlpLayout& l, const torch::Tensor& x,
   ScopedTimer scoped(forward_timer);
   torch::Tensor y = torch::empty({x.size(0), l.out_dims()}, x.options());
   if (x.scalar_type() == torch::kFloat32)
-    fused_mlp_forward(l, params_of<float>(w, b), x.data_ptr<float>(), x.size(0), y.data_ptr<float>(),
-                      saved.defined() ? saved.data_ptr<float>() : nullptr);
+    forward_in<float>(l, x, w, b, saved, y);
   else
-    fused_mlp_forward(l, params_of<double>(w, b), x.data_ptr<double>(), x.size(0),
-                      y.data_ptr<double>(), saved.defined() ? saved.data_ptr<double>() : nullptr);
+    forward_in<double>(l, x, w, b, saved, y);
   return y;
+}
+
+/// Runs the backward kernel in T: dx (undefined: not wanted) and the parameter gradients.
+template <class T>
+void backward_in(const FusedMlpLayout& l, const torch::Tensor& x, const torch::Tensor& kept,
+                 const std::vector<torch::Tensor>& w, const std::vector<torch::Tensor>& b,
+                 const torch::Tensor& dy, torch::Tensor& dx, std::vector<torch::Tensor>& dw,
+                 std::vector<torch::Tensor>& db) {
+  FusedMlpGrads<T> g;
+  for (auto& t : dw) g.weight.push_back(t.data_ptr<T>());
+  for (auto& t : db) g.bias.push_back(t.data_ptr<T>());
+  fused_mlp_backward(l, params_of<T>(w, b), x.data_ptr<T>(), x.size(0), kept.data_ptr<T>(),
+                     dy.data_ptr<T>(), dx.defined() ? dx.data_ptr<T>() : nullptr, g);
 }
 
 struct FusedMlpFunction : public torch::autograd::Function<FusedMlpFunction> {
@@ -83,21 +101,10 @@ struct FusedMlpFunction : public torch::autograd::Function<FusedMlpFunction> {
     std::vector<torch::Tensor> dw, db;
     for (const auto& t : w) dw.push_back(torch::empty_like(t));
     for (const auto& t : b) db.push_back(torch::empty_like(t));
-    if (x.scalar_type() == torch::kFloat32) {
-      FusedMlpGrads<float> g;
-      for (auto& t : dw) g.weight.push_back(t.data_ptr<float>());
-      for (auto& t : db) g.bias.push_back(t.data_ptr<float>());
-      fused_mlp_backward(l, params_of<float>(w, b), x.data_ptr<float>(), x.size(0),
-                         kept.data_ptr<float>(), dy.data_ptr<float>(),
-                         want_x ? dx.data_ptr<float>() : nullptr, g);
-    } else {
-      FusedMlpGrads<double> g;
-      for (auto& t : dw) g.weight.push_back(t.data_ptr<double>());
-      for (auto& t : db) g.bias.push_back(t.data_ptr<double>());
-      fused_mlp_backward(l, params_of<double>(w, b), x.data_ptr<double>(), x.size(0),
-                         kept.data_ptr<double>(), dy.data_ptr<double>(),
-                         want_x ? dx.data_ptr<double>() : nullptr, g);
-    }
+    if (x.scalar_type() == torch::kFloat32)
+      backward_in<float>(l, x, kept, w, b, dy, dx, dw, db);
+    else
+      backward_in<double>(l, x, kept, w, b, dy, dx, dw, db);
     variable_list out = {dx};
     out.insert(out.end(), dw.begin(), dw.end());
     out.insert(out.end(), db.begin(), db.end());

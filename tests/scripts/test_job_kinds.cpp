@@ -8,7 +8,6 @@
 // nrlab-test-labels: integration
 #include <cmath>
 #include <fstream>
-#include <sstream>
 
 #include "core/base/error.h"
 #include "core/base/fs.h"
@@ -68,15 +67,9 @@ void register_test_kind() {
   });
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 std::string first_line(const fs::path& p) {
-  const std::string text = read(p);
+  const std::string text = read_file(p);
   return text.substr(0, text.find('\n'));
 }
 
@@ -281,7 +274,7 @@ TEST(JobKinds, ReportsTakeTheLabelsEvaluationsAndCostsOfTheKind) {
   EXPECT_EQ(size.at("xlabel").as_string(), "size_mib [MiB]");
   EXPECT_TRUE(figure_spec(report, "pareto_model_size").is_null());
   EXPECT_EQ(figure_spec(report, "curves").at("xlabel").as_string(), "bench time [s]");
-  const std::string html = read(report / "index.html");
+  const std::string html = read_file(report / "index.html");
   EXPECT_NE(html.find("<code>nrlab test_bench</code>"), std::string::npos);
   EXPECT_NE(html.find("<th>size_mib [MiB]</th><th>runs ok</th>"), std::string::npos)
       << "the kind's cost column in the table of points";
@@ -290,7 +283,7 @@ TEST(JobKinds, ReportsTakeTheLabelsEvaluationsAndCostsOfTheKind) {
   // A single run: the kind's facts, evaluations table and time label.
   const fs::path run = sweep / "runs" / "000_items=1_seed=0";
   r = write_report(run, options);
-  const std::string run_html = read(run / "report" / "index.html");
+  const std::string run_html = read_file(run / "report" / "index.html");
   EXPECT_NE(run_html.find("<p><b>tool</b>: hammer</p>"), std::string::npos);
   EXPECT_NE(run_html.find("<h2>Bench evaluations</h2>"), std::string::npos);
   EXPECT_NE(run_html.find("<th>bench time [s]</th>"), std::string::npos);
@@ -333,7 +326,7 @@ TEST(JobKinds, ADatasetSweepRunsAndReports) {
             "run,status,sampler.spp,metric.noise_ceiling_psnr_srgb,metric.noise_ceiling_rmse,"
             "time_seconds,wall_seconds,peak_memory_mib,spp,views,attempts,executor");
   std::vector<Json> rows;
-  for (const std::string& line : split(read(out / "results.jsonl"), '\n'))
+  for (const std::string& line : split(read_file(out / "results.jsonl"), '\n'))
     if (!line.empty()) rows.push_back(Json::parse(line));
   ASSERT_EQ(rows.size(), 2u);
   for (const Json& row : rows) {
@@ -348,7 +341,7 @@ TEST(JobKinds, ADatasetSweepRunsAndReports) {
   r = run_cli({"report", out.string()});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_TRUE(fs::exists(out / "report/figures/pareto_time.png")) << r.out;
-  const std::string html = read(out / "report/index.html");
+  const std::string html = read_file(out / "report/index.html");
   EXPECT_NE(html.find("noise_ceiling_psnr_srgb [dB]"), std::string::npos);
   EXPECT_EQ(html.find("figures skipped"), std::string::npos);
 }

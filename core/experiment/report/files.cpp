@@ -1,7 +1,8 @@
 #include "core/experiment/report/files.h"
 
 #include <fstream>
-#include <sstream>
+
+#include "core/base/fs.h"
 
 namespace nrlab::report {
 
@@ -31,10 +32,8 @@ std::vector<Json> read_jsonl(const fs::path& p) {
 }
 
 std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  std::error_code ec;
+  return fs::is_regular_file(p, ec) ? read_file(p) : std::string();
 }
 
 }  // namespace nrlab::report

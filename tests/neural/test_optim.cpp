@@ -85,14 +85,19 @@ TEST(Adam, GridRowsWithoutGradientStayPut) {
 }
 
 TEST(Adam, RowLazyUpdatesOfLargeTablesMatchTheDenseUpdateOnTouchedRows) {
-  // Tables that span many of the kernel's chunks (1024 elements): touched rows at random, a run
-  // of rows all touched, a run untouched, and rows longer than a chunk.
-  for (auto [rows, width] : {std::pair{3000, 2}, std::pair{700, 3}, std::pair{12, 1500}}) {
+  // Tables that span many of the kernel's chunks (1024 elements) and vectors (16 lanes): rows of
+  // 1, 2, 4, 8 and 16 elements (the vector path, with tails of fewer than 16 elements), 3 and
+  // 1500 (the generic loop); touched rows at random, a run of rows all touched, a run
+  // untouched, and touched rows whose gradient is nonzero in their first element only (the
+  // whole row is updated, as the dense update does).
+  for (auto [rows, width] : {std::pair{3000, 2}, std::pair{3001, 2}, std::pair{1237, 1}, std::pair{517, 4},
+                             std::pair{259, 8}, std::pair{131, 16}, std::pair{700, 3}, std::pair{12, 1500}}) {
     torch::manual_seed(rows);
     torch::Tensor touched = torch::rand({rows}) < 0.5;
     touched.narrow(0, 0, rows / 4).fill_(true);
     touched.narrow(0, rows / 4, rows / 4).fill_(false);
-    const torch::Tensor mask = touched.to(torch::kFloat32).unsqueeze(1);
+    torch::Tensor mask = touched.to(torch::kFloat32).unsqueeze(1).repeat({1, width});
+    if (width > 1) mask.narrow(1, 1, width - 1).mul_((torch::rand({rows, 1}) < 0.5).to(torch::kFloat32));
     torch::Tensor table = torch::randn({rows, width}).requires_grad_(true);
     torch::Tensor dense = table.detach().clone().requires_grad_(true);
     const torch::Tensor before = table.detach().clone();
@@ -195,8 +200,16 @@ TEST(Optimizer, DetectsNonFiniteGradients) {
   EXPECT_FALSE(gradients_finite(g));
   a.mutable_grad()[77777] = -std::numeric_limits<float>::infinity();
   EXPECT_FALSE(gradients_finite(g));
-  a.mutable_grad()[77777] = 3.4e38f;
-  EXPECT_TRUE(gradients_finite(g));
+  a.mutable_grad()[77777] = std::numeric_limits<float>::infinity();
+  EXPECT_FALSE(gradients_finite(g));
+  a.mutable_grad()[77777] = -std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE(gradients_finite(g));
+  for (float finite : {3.4e38f, -3.4e38f, 1e-42f, -0.f}) {  // largest, subnormal, negative zero
+    a.mutable_grad()[77777] = finite;
+    EXPECT_TRUE(gradients_finite(g)) << finite;
+  }
+  a.mutable_grad()[99999] = std::numeric_limits<float>::quiet_NaN();  // the last element
+  EXPECT_FALSE(gradients_finite(g));
 }
 
 TEST(LrSchedule, Factors) {

@@ -28,6 +28,8 @@ OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& o) : m_options(o) {
   // Until the first update every cell counts as occupied: nothing is skipped before the
   // density field has been looked at.
   std::fill(m_bits.begin(), m_bits.end(), ~uint64_t{0});
+  m_block_res = (m_res + kBlockCells - 1) / kBlockCells;
+  m_blocks.assign(m_block_res * m_block_res * m_block_res, 1);
 }
 
 bool OccupancyGrid::occupied(int x, int y, int z) const {
@@ -51,36 +53,72 @@ int64_t OccupancyGrid::occupied_count() const {
 }
 
 void OccupancyGrid::update(const DensityFn& density, Pcg32& rng) {
-  // The cells to look at: all during warm-up, later a quarter at random plus every occupied one.
-  std::vector<uint32_t> cells;
+  // The cells to look at: all during warm-up, later a quarter drawn at random (with repeats)
+  // plus every occupied one. They are listed in cell order (with a cell drawn k times listed k
+  // times): neighbouring points read neighbouring hash-grid entries, which the density pass
+  // finds in cache, where a list in draw order would jump across the table at every point.
   const size_t n_cells = m_density.size();
-  if (m_updates < m_options.warmup_updates) {
-    cells.resize(n_cells);
-    for (size_t i = 0; i < n_cells; ++i) cells[i] = static_cast<uint32_t>(i);
-  } else {
-    for (size_t k = 0; k < n_cells / 4; ++k)
-      cells.push_back(rng.uniform_u32(static_cast<uint32_t>(n_cells)));
-    for (size_t i = 0; i < n_cells; ++i)
-      if ((m_bits[i >> 6] >> (i & 63)) & 1) cells.push_back(static_cast<uint32_t>(i));
+  const bool warmup = m_updates < m_options.warmup_updates;
+  std::vector<uint8_t> looks(n_cells, warmup ? 1 : 0);
+  if (!warmup) {
+    for (size_t k = 0; k < n_cells / 4; ++k) {
+      uint8_t& c = looks[rng.uniform_u32(static_cast<uint32_t>(n_cells))];
+      c = static_cast<uint8_t>(std::min(c + 1, 254));  // a cell drawn 255 times is drawn 254
+    }
+    for (size_t i = 0; i < n_cells; ++i) looks[i] += static_cast<uint8_t>((m_bits[i >> 6] >> (i & 63)) & 1);
   }
-  std::vector<float> xyz(cells.size() * 3), sigma(cells.size());
-  for (size_t k = 0; k < cells.size(); ++k) {
-    const size_t i = cells[k];
-    const size_t x = i % m_res, y = (i / m_res) % m_res, z = i / (m_res * m_res);
-    const Vec3f u(static_cast<float>(x) + rng.next_float(), static_cast<float>(y) + rng.next_float(),
-                  static_cast<float>(z) + rng.next_float());
-    const Vec3f p = m_options.box.min + u * m_cell;
-    xyz[3 * k] = p.x;
-    xyz[3 * k + 1] = p.y;
-    xyz[3 * k + 2] = p.z;
-  }
-  density(xyz.data(), static_cast<int64_t>(cells.size()), sigma.data());
-  // Decay everything once, then raise the cells looked at (a cell listed twice keeps the max).
-  for (float& d : m_density) d *= m_options.decay;
-  for (size_t k = 0; k < cells.size(); ++k) {
-    const float s = std::isfinite(sigma[k]) ? sigma[k] : 0.f;  // NaN density never occupies
-    m_density[cells[k]] = std::max(m_density[cells[k]], s);
-  }
+  // Blocks of cells, each with its own stream for the points: the same points for any thread
+  // count. offsets[b] is the first list entry of block b.
+  constexpr int64_t kBlock = 1 << 14;
+  const int64_t n_blocks = (static_cast<int64_t>(n_cells) + kBlock - 1) / kBlock;
+  std::vector<int64_t> offsets(static_cast<size_t>(n_blocks) + 1, 0);
+  parallel_for(n_blocks, 1, [&](int64_t b0, int64_t b1, int) {
+    for (int64_t b = b0; b < b1; ++b) {
+      int64_t n = 0;
+      for (int64_t i = b * kBlock; i < std::min<int64_t>((b + 1) * kBlock, static_cast<int64_t>(n_cells)); ++i)
+        n += looks[static_cast<size_t>(i)];
+      offsets[static_cast<size_t>(b) + 1] = n;
+    }
+  });
+  for (int64_t b = 0; b < n_blocks; ++b) offsets[static_cast<size_t>(b) + 1] += offsets[static_cast<size_t>(b)];
+  const int64_t n_points = offsets.back();
+  const uint64_t seed = (static_cast<uint64_t>(rng.next_u32()) << 32) | rng.next_u32();
+  std::vector<uint32_t> cells(static_cast<size_t>(n_points));
+  std::vector<float> xyz(static_cast<size_t>(3 * n_points)), sigma(static_cast<size_t>(n_points));
+  parallel_for(n_blocks, 1, [&](int64_t b0, int64_t b1, int) {
+    for (int64_t b = b0; b < b1; ++b) {
+      Pcg32 points(seed, static_cast<uint64_t>(b));
+      int64_t k = offsets[static_cast<size_t>(b)];
+      for (int64_t i = b * kBlock; i < std::min<int64_t>((b + 1) * kBlock, static_cast<int64_t>(n_cells)); ++i)
+        for (int l = 0; l < looks[static_cast<size_t>(i)]; ++l, ++k) {
+          const auto c = static_cast<size_t>(i);
+          const size_t x = c % m_res, y = (c / m_res) % m_res, z = c / (m_res * m_res);
+          const float ux = static_cast<float>(x) + points.next_float();
+          const float uy = static_cast<float>(y) + points.next_float();
+          const float uz = static_cast<float>(z) + points.next_float();
+          const Vec3f p = m_options.box.min + Vec3f(ux, uy, uz) * m_cell;
+          cells[static_cast<size_t>(k)] = static_cast<uint32_t>(c);
+          xyz[static_cast<size_t>(3 * k)] = p.x;
+          xyz[static_cast<size_t>(3 * k + 1)] = p.y;
+          xyz[static_cast<size_t>(3 * k + 2)] = p.z;
+        }
+    }
+  });
+  density(xyz.data(), n_points, sigma.data());
+  // Decay every cell, then raise the cells looked at (a cell listed twice keeps the max); each
+  // block's cells and list entries are its own.
+  parallel_for(n_blocks, 1, [&](int64_t b0, int64_t b1, int) {
+    for (int64_t b = b0; b < b1; ++b) {
+      for (int64_t i = b * kBlock; i < std::min<int64_t>((b + 1) * kBlock, static_cast<int64_t>(n_cells)); ++i)
+        m_density[static_cast<size_t>(i)] *= m_options.decay;
+      for (int64_t k = offsets[static_cast<size_t>(b)]; k < offsets[static_cast<size_t>(b) + 1]; ++k) {
+        const float sk = sigma[static_cast<size_t>(k)];
+        const float s = std::isfinite(sk) ? sk : 0.f;  // NaN density never occupies
+        float& d = m_density[cells[static_cast<size_t>(k)]];
+        d = std::max(d, s);
+      }
+    }
+  });
   ++m_updates;
   rebuild_bitfield();
 }
@@ -97,32 +135,79 @@ void OccupancyGrid::set_state(const std::vector<float>& densities, int updates) 
 }
 
 void OccupancyGrid::rebuild_bitfield() {
-  std::fill(m_bits.begin(), m_bits.end(), 0);
+  const size_t n_cells = m_density.size();
+  const int64_t res = static_cast<int64_t>(m_res), slab = res * res;
   // instant-ngp's rule: the threshold is at most the mean density, so a field that is faint
   // everywhere (an untrained model) keeps its denser half instead of losing every cell and,
-  // with it, every sample and gradient.
+  // with it, every sample and gradient. The mean sums z-slabs in order: the same for any
+  // thread count.
+  std::vector<double> slab_sums(static_cast<size_t>(res), 0.0);
+  parallel_for(res, 1, [&](int64_t z0, int64_t z1, int) {
+    for (int64_t z = z0; z < z1; ++z) {
+      double sum = 0;
+      for (int64_t i = z * slab; i < (z + 1) * slab; ++i) sum += m_density[static_cast<size_t>(i)];
+      slab_sums[static_cast<size_t>(z)] = sum;
+    }
+  });
   double mean = 0;
-  for (float d : m_density) mean += d;
-  mean /= static_cast<double>(m_density.size());
+  for (double sum : slab_sums) mean += sum;
+  mean /= static_cast<double>(n_cells);
   const float threshold = std::min(m_options.threshold, static_cast<float>(mean));
-  const int r = static_cast<int>(m_res);
-  auto set = [&](int x, int y, int z) {
-    const size_t i = index(x, y, z);
-    m_bits[i >> 6] |= uint64_t{1} << (i & 63);
-  };
-  for (int z = 0; z < r; ++z)
-    for (int y = 0; y < r; ++y)
-      for (int x = 0; x < r; ++x) {
-        const float d = m_density[index(x, y, z)];
-        if (!(d > 0 && d >= threshold)) continue;
-        if (!m_options.dilate) {
-          set(x, y, z);
-          continue;
-        }
-        for (int dz = std::max(0, z - 1); dz <= std::min(r - 1, z + 1); ++dz)
-          for (int dy = std::max(0, y - 1); dy <= std::min(r - 1, y + 1); ++dy)
-            for (int dx = std::max(0, x - 1); dx <= std::min(r - 1, x + 1); ++dx) set(dx, dy, dz);
-      }
+  // Occupied cells, one byte each, then (with `dilate`) the 3x3x3 dilation as three passes of
+  // 3-cell dilations along x, y and z; each pass reads the previous one's array and writes its
+  // own z-slabs only.
+  std::vector<uint8_t> a(n_cells), b(m_options.dilate ? n_cells : 0);
+  parallel_for(res, 1, [&](int64_t z0, int64_t z1, int) {
+    for (int64_t i = z0 * slab; i < z1 * slab; ++i) {
+      const float d = m_density[static_cast<size_t>(i)];
+      a[static_cast<size_t>(i)] = d > 0 && d >= threshold;
+    }
+  });
+  if (m_options.dilate) {
+    // Along axis `stride` (1: x, res: y, slab: z): out[i] = in[i - s] | in[i] | in[i + s] within
+    // the grid.
+    auto dilate = [&](const std::vector<uint8_t>& in, std::vector<uint8_t>& out, int64_t stride) {
+      parallel_for(res, 1, [&](int64_t z0, int64_t z1, int) {
+        for (int64_t z = z0; z < z1; ++z)
+          for (int64_t y = 0; y < res; ++y)
+            for (int64_t x = 0; x < res; ++x) {
+              const int64_t i = z * slab + y * res + x;
+              const int64_t c = stride == 1 ? x : stride == res ? y : z;
+              uint8_t v = in[static_cast<size_t>(i)];
+              if (c > 0) v |= in[static_cast<size_t>(i - stride)];
+              if (c + 1 < res) v |= in[static_cast<size_t>(i + stride)];
+              out[static_cast<size_t>(i)] = v;
+            }
+      });
+    };
+    dilate(a, b, 1);
+    dilate(b, a, res);
+    dilate(a, b, slab);
+    a.swap(b);
+  }
+  // Blocks of kBlockCells^3 cells with any occupied cell: the marcher crosses an empty block
+  // in one jump instead of cell by cell.
+  const int64_t bres = static_cast<int64_t>(m_block_res);
+  parallel_for(bres, 1, [&](int64_t bz0, int64_t bz1, int) {
+    for (int64_t bz = bz0; bz < bz1; ++bz) {
+      uint8_t* blocks = m_blocks.data() + bz * bres * bres;
+      std::fill(blocks, blocks + bres * bres, uint8_t{0});
+      for (int64_t z = bz * kBlockCells; z < std::min(res, (bz + 1) * kBlockCells); ++z)
+        for (int64_t y = 0; y < res; ++y)
+          for (int64_t x = 0; x < res; ++x)
+            blocks[(y / kBlockCells) * bres + x / kBlockCells] |= a[static_cast<size_t>(z * slab + y * res + x)];
+    }
+  });
+  // Pack: word w holds cells [64 w, 64 w + 64), written by one thread.
+  const int64_t n_words = static_cast<int64_t>(m_bits.size());
+  parallel_for(n_words, 1 << 10, [&](int64_t w0, int64_t w1, int) {
+    for (int64_t w = w0; w < w1; ++w) {
+      uint64_t word = 0;
+      const int64_t first = 64 * w, last = std::min<int64_t>(first + 64, static_cast<int64_t>(n_cells));
+      for (int64_t i = first; i < last; ++i) word |= static_cast<uint64_t>(a[static_cast<size_t>(i)]) << (i - first);
+      m_bits[static_cast<size_t>(w)] = word;
+    }
+  });
 }
 
 MarchedSamples OccupancyGrid::march(const float* origins, const float* directions, int64_t n,
@@ -176,6 +261,9 @@ void OccupancyGrid::march_rays(const float* origins, const float* directions, in
     float t0 = 0, t1 = 0;
     if (length(d) > 0 && box.intersect(o, d, std::max(0.f, mo.near), kInfinity, &t0, &t1)) {
       // March at t0 + (k + 0.5) step; in an empty cell jump to the first step past its exit.
+      // Sample k is at t0 + (k + 0.5) step, computed from k (not summed step by step), so the
+      // positions do not depend on how empty space was crossed.
+      int64_t k = 0;
       float t = t0 + 0.5f * step;
       while (t < t1 && count < mo.max_samples_per_ray) {
         const Vec3f p = o + d * t;
@@ -189,20 +277,26 @@ void OccupancyGrid::march_rays(const float* origins, const float* directions, in
           out.dt.push_back(step);
           out.ray_index.push_back(static_cast<int32_t>(r));
           ++count;
-          t += step;
+          t = t0 + (static_cast<float>(++k) + 0.5f) * step;
           continue;
         }
-        // The ray's exit from this cell: the nearest cell face ahead on each axis.
+        // The ray's exit from this cell, or from its whole block when that is empty: the
+        // nearest face ahead on each axis.
+        const int b = kBlockCells;
+        const bool block_empty = !m_blocks[(static_cast<size_t>(cz / b) * m_block_res + static_cast<size_t>(cy / b)) * m_block_res +
+                                           static_cast<size_t>(cx / b)];
+        const int span = block_empty ? b : 1;
         float t_exit = t1;
-        const int c[3] = {cx, cy, cz};
+        const int c[3] = {block_empty ? cx / b * b : cx, block_empty ? cy / b * b : cy, block_empty ? cz / b * b : cz};
         for (int a = 0; a < 3; ++a) {
           if (d[a] == 0) continue;
-          const float face = box.min[a] + m_cell[a] * static_cast<float>(d[a] > 0 ? c[a] + 1 : c[a]);
+          const float face = box.min[a] + m_cell[a] * static_cast<float>(d[a] > 0 ? c[a] + span : c[a]);
           t_exit = std::min(t_exit, (face - o[a]) / d[a]);
         }
         // Whole steps past the exit, so the sample pattern stays aligned with t0.
-        const float k = std::ceil((std::max(t_exit, t) - t) / step + 1e-4f);
-        t += std::max(1.f, k) * step;
+        const float skip = std::ceil((std::max(t_exit, t) - t) / step + 1e-4f);
+        k += std::max<int64_t>(1, static_cast<int64_t>(skip));
+        t = t0 + (static_cast<float>(k) + 0.5f) * step;
       }
     }
     out.rays[static_cast<size_t>(2 * (r - begin) + 1)] = count;

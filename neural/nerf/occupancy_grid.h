@@ -2,7 +2,8 @@
 // over the scene box holds an exponential moving average of the density per cell (updated from
 // the density field at a random point of each cell: every cell during warm-up, then a random
 // subset plus the occupied ones), thresholded into a bitfield (1 bit per cell); the marcher steps along each ray
-// inside the box with a fixed step, skips empty cells with a DDA to the next cell boundary, and
+// inside the box with a fixed step, skips empty cells with a DDA to the next cell boundary (or
+// the next 8^3-cell block boundary when the whole block is empty), and
 // emits packed samples (contiguous per ray, front to back) for volume_rendering.h.
 //
 // Culling must never remove a cell the surface passes through: a point sample per cell can miss
@@ -85,8 +86,12 @@ class OccupancyGrid {
   }
   void rebuild_bitfield();
 
+  static constexpr int kBlockCells = 8;  ///< cells per axis of a block the marcher may skip whole
+
   OccupancyGridOptions m_options;
   size_t m_res;
+  size_t m_block_res;              ///< blocks per axis (the last ones may be partial)
+  std::vector<uint8_t> m_blocks;   ///< 1 where a block holds an occupied cell
   Vec3f m_cell;  ///< cell size per axis
   std::vector<float> m_density;
   std::vector<uint64_t> m_bits;  ///< the bitfield: one bit per cell, cell index order

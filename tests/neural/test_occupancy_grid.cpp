@@ -216,5 +216,82 @@ TEST(OccupancyGrid, ARestoredStateGivesTheSameBitfield) {
   EXPECT_EQ(copy.occupied_count(), 0);
 }
 
+
+TEST(OccupancyGrid, TheBitfieldIsTheDilatedThresholdOfTheDensities) {
+  // Against the definition, cell by cell: occupied exactly when a cell within one step on every
+  // axis (itself included) has a density > 0 and >= min(threshold, mean). Random sparse
+  // densities on resolutions that do and do not fill whole 64-bit words, with and without
+  // dilation.
+  for (int res : {5, 13, 16}) {
+    for (bool dilate : {true, false}) {
+      OccupancyGridOptions o = options(res);
+      o.dilate = dilate;
+      o.threshold = 0.5f;
+      OccupancyGrid grid(o);
+      Pcg32 rng(static_cast<uint64_t>(res), 9);
+      std::vector<float> d(static_cast<size_t>(res * res * res));
+      // Dense cells (1) in 0.5% of the grid, faint ones (0.004, below the mean) in 2%.
+      for (float& v : d) v = rng.next_float() < 0.005f ? 1.f : (rng.next_float() < 0.02f ? 0.004f : 0.f);
+      d[0] = 2.f;  // a corner cell: its dilation stops at the grid's faces
+      grid.set_state(d, 5);
+      double mean = 0;
+      for (float v : d) mean += v;
+      mean /= static_cast<double>(d.size());
+      const float threshold = std::min(0.5f, static_cast<float>(mean));
+      auto dense = [&](int x, int y, int z) {
+        if (x < 0 || y < 0 || z < 0 || x >= res || y >= res || z >= res) return false;
+        const float v = d[static_cast<size_t>((z * res + y) * res + x)];
+        return v > 0 && v >= threshold;
+      };
+      int64_t occupied = 0;
+      for (int z = 0; z < res; ++z)
+        for (int y = 0; y < res; ++y)
+          for (int x = 0; x < res; ++x) {
+            bool expected = dense(x, y, z);
+            if (dilate)
+              for (int dz = -1; dz <= 1; ++dz)
+                for (int dy = -1; dy <= 1; ++dy)
+                  for (int dx = -1; dx <= 1; ++dx) expected |= dense(x + dx, y + dy, z + dz);
+            ASSERT_EQ(grid.occupied(x, y, z), expected) << res << " " << dilate << " " << x << "," << y << "," << z;
+            occupied += expected;
+          }
+      EXPECT_EQ(grid.occupied_count(), occupied);
+      EXPECT_GT(occupied, 0);
+      EXPECT_LT(occupied, grid.cell_count());
+    }
+  }
+}
+
+TEST(OccupancyGrid, UpdatesLookAtTheRightCellsTheSameWayOnAnyThreadCount) {
+  // During warm-up every cell is looked at once; later every occupied cell and a quarter of the
+  // cells drawn at random, each at a point inside it. Two grids updated on 1 and 2 threads from
+  // the same stream end with the same densities, bit for bit.
+  const int res = 24;
+  std::vector<std::vector<float>> densities;
+  for (int threads : {1, 2}) {
+    set_num_threads(threads);
+    OccupancyGrid grid(options(res));
+    Pcg32 rng(11, 12);
+    for (int u = 0; u < 4; ++u) {
+      const int64_t occupied_before = grid.occupied_count();
+      int64_t looked = 0;
+      bool inside = true;
+      grid.update([&](const float* xyz, int64_t n, float* sigma) {
+        looked = n;
+        for (int64_t i = 0; i < n; ++i) inside &= grid.options().box.contains(Vec3f(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]));
+        sphere_density(xyz, n, sigma);
+      }, rng);
+      EXPECT_TRUE(inside);
+      if (u < 2)
+        EXPECT_EQ(looked, grid.cell_count()) << "warm-up looks at every cell";
+      else
+        EXPECT_EQ(looked, occupied_before + grid.cell_count() / 4);
+    }
+    densities.push_back(grid.densities());
+  }
+  set_num_threads(0);
+  EXPECT_EQ(densities[0], densities[1]);
+}
+
 }  // namespace
 }  // namespace nrlab::neural

@@ -3,6 +3,8 @@
 #include <dlfcn.h>
 #include <malloc.h>
 
+#include <algorithm>
+#include <cstring>
 #include <mutex>
 
 #include "core/base/check.h"
@@ -100,6 +102,56 @@ torch::Tensor empty_large(at::IntArrayRef sizes, const torch::Tensor& like) {
   void* p = huge_page_alloc(bytes);
   return torch::from_blob(
       p, sizes, [](void* q) { huge_page_free(q); }, like.options());
+}
+
+namespace {
+
+/// Bytes per row of a contiguous tensor with at least one dimension.
+size_t row_bytes(const torch::Tensor& t) {
+  return static_cast<size_t>(t.numel() / std::max<int64_t>(1, t.size(0))) * t.element_size();
+}
+
+void check_rows(const torch::Tensor& t, const torch::Tensor& index, int64_t rows, const char* what) {
+  NR_CHECK_MSG(t.device().is_cpu() && t.is_contiguous() && t.dim() >= 1, "{}: needs a contiguous CPU tensor", what);
+  NR_CHECK_MSG(index.scalar_type() == torch::kInt64 && index.dim() == 1 && index.is_contiguous(),
+               "{}: the index must be a contiguous 1-D int64 tensor", what);
+  const int64_t* ip = index.data_ptr<int64_t>();
+  bool ok = true;
+  for (int64_t i = 0; i < index.numel(); ++i) ok &= ip[i] >= 0 && ip[i] < rows;
+  NR_CHECK_MSG(ok, "{}: an index is outside [0, {})", what, rows);
+}
+
+}  // namespace
+
+torch::Tensor gather_rows(const torch::Tensor& src, const torch::Tensor& index) {
+  check_rows(src, index, src.size(0), "gather_rows");
+  std::vector<int64_t> sizes = src.sizes().vec();
+  sizes[0] = index.numel();
+  torch::Tensor out = empty_large(sizes, src);
+  const size_t bytes = row_bytes(src);
+  const auto* from = static_cast<const char*>(src.data_ptr());
+  auto* to = static_cast<char*>(out.data_ptr());
+  const int64_t* ip = index.data_ptr<int64_t>();
+  parallel_for(index.numel(), std::max<int64_t>(1, (64 << 10) / static_cast<int64_t>(std::max<size_t>(1, bytes))),
+               [&](int64_t b, int64_t e, int) {
+                 for (int64_t i = b; i < e; ++i) std::memcpy(to + i * bytes, from + ip[i] * bytes, bytes);
+               });
+  return out;
+}
+
+void scatter_rows(torch::Tensor& dst, const torch::Tensor& index, const torch::Tensor& src) {
+  check_rows(dst, index, dst.size(0), "scatter_rows");
+  NR_CHECK_MSG(src.is_contiguous() && src.scalar_type() == dst.scalar_type() && src.dim() == dst.dim() &&
+                   src.size(0) == index.numel() && row_bytes(src) == row_bytes(dst),
+               "scatter_rows: src must be contiguous, [index rows, dst's row shape], dst's dtype");
+  const size_t bytes = row_bytes(dst);
+  const auto* from = static_cast<const char*>(src.data_ptr());
+  auto* to = static_cast<char*>(dst.data_ptr());
+  const int64_t* ip = index.data_ptr<int64_t>();
+  parallel_for(index.numel(), std::max<int64_t>(1, (64 << 10) / static_cast<int64_t>(std::max<size_t>(1, bytes))),
+               [&](int64_t b, int64_t e, int) {
+                 for (int64_t i = b; i < e; ++i) std::memcpy(to + ip[i] * bytes, from + i * bytes, bytes);
+               });
 }
 
 }  // namespace nrlab::neural

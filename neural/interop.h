@@ -18,6 +18,14 @@ namespace nrlab::neural {
 /// (gradients, saved activations) costs its page faults once.
 torch::Tensor empty_large(at::IntArrayRef sizes, const torch::Tensor& like);
 
+/// src's rows (dimension 0) at `index` (contiguous 1-D int64, every entry in range: checked),
+/// as a new contiguous tensor: the rows copied in parallel, without autograd. LibTorch's
+/// index_select and index_copy_ ran these copies on one thread, at up to 2.5 ms of a NeRF step.
+torch::Tensor gather_rows(const torch::Tensor& src, const torch::Tensor& index);
+/// dst[index[i]] = src[i] for every i (dst and src contiguous, same dtype and row shape; the
+/// indices distinct, else which row lands is unspecified), in parallel, without autograd.
+void scatter_rows(torch::Tensor& dst, const torch::Tensor& index, const torch::Tensor& src);
+
 /// [H, W, C] float32 tensor (a copy) of an image.
 torch::Tensor image_to_tensor(const Image& image);
 /// An image from a [H, W, C] (C in 1..4) or [H, W] float tensor of any device or dtype.

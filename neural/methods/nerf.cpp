@@ -16,6 +16,7 @@
 #include "core/base/fs.h"
 #include "core/base/json.h"
 #include "core/base/log.h"
+#include "core/base/parallel.h"
 #include "core/base/stats.h"
 #include "core/image/error_map.h"
 #include "core/image/image_io.h"
@@ -233,9 +234,10 @@ class Nerf final : public Method {
             const int64_t count = std::min<int64_t>(1 << 18, n - start);
             torch::Tensor x = torch::empty({count, 3});
             float* xp = x.data_ptr<float>();
-            for (int64_t i = 0; i < count; ++i)
-              for (int a = 0; a < 3; ++a)
-                xp[3 * i + a] = (xyz[3 * (start + i) + a] - lo[a]) / extent[a];
+            parallel_for(count, 1 << 14, [&](int64_t b, int64_t e, int) {
+              for (int64_t i = b; i < e; ++i)
+                for (int a = 0; a < 3; ++a) xp[3 * i + a] = (xyz[3 * (start + i) + a] - lo[a]) / extent[a];
+            });
             torch::Tensor s = m_model->density(x).first.contiguous();
             std::memcpy(sigma + start, s.data_ptr<float>(), static_cast<size_t>(count) * sizeof(float));
           }
@@ -372,7 +374,7 @@ class Nerf final : public Method {
     clock.lap(phase.samples);
 
     // 1. Densities (and, when evaluating, the geometry features) without gradients, front to
-    // back in rounds: each round evaluates the next samples (16, then 32, 64, ...) of the rays
+    // back in rounds: each round evaluates the next samples (16, 16, 32, 32, 64, ...) of the rays
     // still visible, and the transmittance, accumulated with the compositing's own arithmetic,
     // says which rays are done. Samples behind a ray's termination point are never evaluated.
     // In training the position encodings are kept: the live samples' gradient pass reuses them.
@@ -389,7 +391,7 @@ class Nerf final : public Method {
       const float* sp = sigma_all.data_ptr<float>();
       const float* dtp = s.dt.data();
       const double min_t = co.min_transmittance;
-      for (int64_t round_samples = 16; !active.empty(); round_samples *= 2) {
+      for (int64_t round = 0, round_samples = 16; !active.empty(); round_samples *= 1 + (round++ % 2)) {
         std::vector<int64_t> idx;
         for (int64_t r : active) {
           const size_t q = static_cast<size_t>(r);
@@ -401,14 +403,14 @@ class Nerf final : public Method {
         const torch::Tensor index = torch::from_blob(idx.data(), {static_cast<int64_t>(idx.size())}, torch::kInt64);
         for (int64_t b = 0; b < index.size(0); b += kBlock) {
           const torch::Tensor block = index.narrow(0, b, std::min(kBlock, index.size(0) - b));
-          torch::Tensor encoded = m_model->encode_position(x.index_select(0, block));
+          torch::Tensor encoded = m_model->encode_position(gather_rows(x, block)).contiguous();
           if (training) {
-            if (!encoded_all.defined()) encoded_all = torch::empty({n, encoded.size(1)});
-            encoded_all.index_copy_(0, block, encoded);
+            if (!encoded_all.defined()) encoded_all = empty_large({n, encoded.size(1)}, encoded);
+            scatter_rows(encoded_all, block, encoded);
           }
           auto [sigma, geometry] = m_model->density_from(encoded);
-          sigma_all.index_copy_(0, block, sigma);
-          if (!training) geometry_all.index_copy_(0, block, geometry);
+          scatter_rows(sigma_all, block, sigma.contiguous());
+          if (!training) scatter_rows(geometry_all, block, geometry.contiguous());
         }
         clock.lap(phase.density);
         // composite()'s loop: sample k counts while the transmittance in front of it is >= min_t.
@@ -452,7 +454,7 @@ class Nerf final : public Method {
     }
     if (stats) *stats = {n_rays, n_marched, n_live, n_evaluated};
     const torch::Tensor background = background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
-    const torch::Tensor t_live = t.index_select(0, index), dt_live = dt.index_select(0, index);
+    const torch::Tensor t_live = gather_rows(t, index), dt_live = gather_rows(dt, index);
     clock.lap(phase.gather);
 
     // 4. The fields at the live samples: with gradients in training, from step 1 otherwise.
@@ -466,12 +468,12 @@ class Nerf final : public Method {
       sigma = torch::zeros({0}) + zero;
       rgb = torch::zeros({0, 3}) + zero;
     } else if (training) {
-      auto [density, geometry] = m_model->density_known(x.index_select(0, index), encoded_all.index_select(0, index));
+      auto [density, geometry] = m_model->density_known(gather_rows(x, index), gather_rows(encoded_all, index));
       sigma = density;
-      rgb = m_model->color(geometry, d.index_select(0, index));
+      rgb = m_model->color(geometry, gather_rows(d, index));
     } else {
-      sigma = sigma_all.index_select(0, index);
-      const torch::Tensor geometry = geometry_all.index_select(0, index), d_live = d.index_select(0, index);
+      sigma = gather_rows(sigma_all, index);
+      const torch::Tensor geometry = gather_rows(geometry_all, index), d_live = gather_rows(d, index);
       rgb = torch::empty({n_live, 3});
       for (int64_t b = 0; b < n_live; b += kBlock) {
         const int64_t c = std::min(kBlock, n_live - b);

@@ -3,6 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
+
+#if defined(__AVX512BF16__) && defined(__AVX512F__)
+#include <immintrin.h>
+#define NRLAB_NATIVE_BF16 1
+#else
+#define NRLAB_NATIVE_BF16 0
+#endif
 
 #include "core/base/check.h"
 #include "core/base/format.h"
@@ -61,6 +69,43 @@ inline typename Simd<T>::V load(const T* p) {
 template <class T>
 inline void store(T* p, const typename Simd<T>::V& v) {
   std::memcpy(p, &v, sizeof v);
+}
+
+// bfloat16: the upper 16 bits of a float32, rounded to nearest even.
+typedef uint32_t U32x16 __attribute__((vector_size(64)));
+
+inline uint32_t bf16_bits(float x) {
+  uint32_t u;
+  std::memcpy(&u, &x, sizeof u);
+  if ((u & 0x7fffffffu) > 0x7f800000u) return (u >> 16) | 0x40u;  // NaN: quiet, sign kept
+  return (u + 0x7fffu + ((u >> 16) & 1u)) >> 16;
+}
+
+/// dst[0, n) = the bf16 bits of src[0, n): AVX512_BF16's conversion where the build has it
+/// (which also flushes subnormal inputs to zero), else 16 at a time as bf16_bits() does.
+void to_bf16(const float* src, uint16_t* dst, int64_t n) {
+  int64_t i = 0;
+#if NRLAB_NATIVE_BF16
+  for (; i + 32 <= n; i += 32) {
+    const __m512bh r = _mm512_cvtne2ps_pbh(_mm512_loadu_ps(src + i + 16), _mm512_loadu_ps(src + i));
+    _mm512_storeu_si512(dst + i, (__m512i)r);
+  }
+#endif
+  for (; i + 16 <= n; i += 16) {
+    U32x16 u;
+    std::memcpy(&u, src + i, sizeof u);
+    const auto nan = (u & 0x7fffffffu) > 0x7f800000u;
+    const U32x16 r = nan ? ((u >> 16) | 0x40u) : (u + 0x7fffu + ((u >> 16) & 1u)) >> 16;
+    for (int j = 0; j < 16; ++j) dst[i + j] = static_cast<uint16_t>(r[j]);
+  }
+  for (; i < n; ++i) dst[i] = static_cast<uint16_t>(bf16_bits(src[i]));
+}
+
+inline float from_bf16(uint16_t b) {
+  const uint32_t u = static_cast<uint32_t>(b) << 16;
+  float f;
+  std::memcpy(&f, &u, sizeof f);
+  return f;
 }
 
 /// C[MR x NV vectors] = init + sum_k A(r, k) * B[k, :]: A(r, k) = A[r * a_rs + k * a_cs], B rows
@@ -133,6 +178,71 @@ void gemm(int M, int ncols, int K, const T* A, int64_t a_rs, int64_t a_cs, const
   }
 }
 
+#if NRLAB_NATIVE_BF16
+/// The bf16 form of block(): A holds bf16 pairs (A(r, 2p), A(r, 2p + 1)) as uint32, rows lda
+/// pairs apart; B is [KP][ldb] bf16 with each column's pair adjacent (2 ncols per pair row).
+template <int MR, int NV>
+void block_bf16(int KP, const uint32_t* A, int64_t lda, const uint16_t* B, int64_t ldb, float* C,
+                int64_t ldc, const float* bias) {
+  __m512 acc[MR][NV];
+#pragma GCC unroll 8
+  for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+    for (int j = 0; j < NV; ++j) acc[r][j] = bias ? _mm512_loadu_ps(bias + j * 16) : _mm512_setzero_ps();
+  for (int p = 0; p < KP; ++p) {
+    __m512bh b[NV];
+#pragma GCC unroll 8
+    for (int j = 0; j < NV; ++j) b[j] = (__m512bh)_mm512_loadu_si512(B + p * ldb + j * 32);
+#pragma GCC unroll 8
+    for (int r = 0; r < MR; ++r) {
+      const __m512bh a = (__m512bh)_mm512_set1_epi32(static_cast<int>(A[r * lda + p]));
+#pragma GCC unroll 8
+      for (int j = 0; j < NV; ++j) acc[r][j] = _mm512_dpbf16_ps(acc[r][j], a, b[j]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+    for (int j = 0; j < NV; ++j) _mm512_storeu_ps(C + r * ldc + j * 16, acc[r][j]);
+}
+
+using BlockBf16Fn = void (*)(int, const uint32_t*, int64_t, const uint16_t*, int64_t, float*, int64_t,
+                             const float*);
+template <int MR>
+BlockBf16Fn pick_bf16_nv(int nv) {
+  switch (nv) {
+    case 1: return &block_bf16<MR, 1>;
+    case 2: return &block_bf16<MR, 2>;
+    case 3: return &block_bf16<MR, 3>;
+    default: return &block_bf16<MR, 4>;
+  }
+}
+BlockBf16Fn pick_bf16(int mr, int nv) {
+  switch (mr) {
+    case 1: return pick_bf16_nv<1>(nv);
+    case 2: return pick_bf16_nv<2>(nv);
+    case 3: return pick_bf16_nv<3>(nv);
+    case 4: return pick_bf16_nv<4>(nv);
+    case 5: return pick_bf16_nv<5>(nv);
+    default: return pick_bf16_nv<6>(nv);
+  }
+}
+
+/// C[M, ncols] = A(M x 2 KP, bf16 pairs) * B + bias, ncols a multiple of 16.
+void gemm_bf16(int M, int ncols, int KP, const uint32_t* A, int64_t lda, const uint16_t* B,
+               float* C, int64_t ldc, const float* bias) {
+  const int64_t ldb = 2 * static_cast<int64_t>(ncols);
+  for (int c0 = 0; c0 < ncols; c0 += kMaxNv * 16) {
+    const int nv = std::min(kMaxNv, (ncols - c0) / 16);
+    for (int r0 = 0; r0 < M; r0 += kMr) {
+      const int mr = std::min(kMr, M - r0);
+      pick_bf16(mr, nv)(KP, A + r0 * lda, lda, B + 2 * c0, ldb, C + r0 * ldc + c0, ldc,
+                        bias ? bias + c0 : nullptr);
+    }
+  }
+}
+#endif
+
 /// Elementwise activation of n values in place; `z_out` (if not null) receives the inputs.
 template <class T>
 void activate(const FusedMlpLayout& l, T* v, T* z_out, int64_t n) {
@@ -202,10 +312,14 @@ bool needs_z(const FusedMlpLayout& l) {
 
 /// The weights of one call, padded: wt[i] = W_i^T [dims[i], padded[i+1]] for the forward,
 /// w[i] = W_i [dims[i+1], padded[i]] for the input gradient, bias[i] [padded[i+1]].
+/// With bf16 the forward weights are rounded: wb[i] = W_i^T as bf16 pairs [ceil(dims[i] / 2),
+/// 2 padded[i+1]] for the AVX512_BF16 kernels, or wt[i] holds the rounded values for the
+/// float32 emulation.
 template <class T>
 struct Plan {
   const FusedMlpLayout& l;
   std::vector<std::vector<T>> wt, w, bias;
+  std::vector<std::vector<uint16_t>> wb;
 
   Plan(const FusedMlpLayout& layout, const FusedMlpParams<T>& p, bool backward) : l(layout) {
     const int L = l.n_layers();
@@ -224,6 +338,19 @@ struct Plan {
         for (int o = 0; o < out; ++o)
           std::memcpy(&w[i][static_cast<size_t>(o) * pin], W + o * in, sizeof(T) * in);
       }
+      if constexpr (std::is_same_v<T, float>) {
+        if (l.bf16 && NRLAB_NATIVE_BF16) {
+          const int pairs = (in + 1) / 2;
+          wb.resize(static_cast<size_t>(L));
+          wb[i].assign(static_cast<size_t>(pairs) * 2 * pout, 0);
+          for (int k = 0; k < in; ++k)
+            for (int o = 0; o < pout; ++o)
+              wb[i][(static_cast<size_t>(k / 2) * pout + o) * 2 + k % 2] =
+                  static_cast<uint16_t>(bf16_bits(wt[i][static_cast<size_t>(k) * pout + o]));
+        } else if (l.bf16) {
+          for (T& v : wt[i]) v = round_to_bf16(v);
+        }
+      }  // float64 runs in full precision (see FusedMlpLayout::bf16)
       if (l.bias) {
         NR_CHECK_MSG(p.bias.size() == static_cast<size_t>(L) && p.bias[i], "fused mlp: missing bias");
         bias[i].assign(static_cast<size_t>(pout), T(0));
@@ -237,14 +364,42 @@ struct Plan {
 template <class T>
 struct Scratch {
   std::vector<T> x, h0, h1, out;
+  std::vector<T> rounded;     ///< bf16 emulation: a layer's input rounded
+  std::vector<uint16_t> a16;  ///< native bf16: a layer's input as bf16
   explicit Scratch(const FusedMlpLayout& l) {
     const int pmax = *std::max_element(l.padded.begin(), l.padded.end());
     x.assign(static_cast<size_t>(kTile) * l.padded[0], T(0));
     h0.assign(static_cast<size_t>(kTile) * pmax, T(0));
     h1.assign(static_cast<size_t>(kTile) * pmax, T(0));
     out.assign(static_cast<size_t>(kTile) * pmax, T(0));
+    if (l.bf16 && NRLAB_NATIVE_BF16) a16.assign(static_cast<size_t>(kTile) * pmax, 0);
+    if (l.bf16 && !NRLAB_NATIVE_BF16) rounded.assign(static_cast<size_t>(kTile) * pmax, T(0));
   }
 };
+
+/// z[M, pout] = h(M x K, rows ldh apart) * layer i's forward weights + bias: in T, or with bf16
+/// inputs and weights when the layout says so.
+template <class T>
+void layer_product(const Plan<T>& P, int i, int M, const T* h, int64_t ldh, T* z, Scratch<T>& s) {
+  const FusedMlpLayout& l = P.l;
+  const int K = l.dims[i], pout = l.padded[i + 1];
+  const T* bias = l.bias ? P.bias[i].data() : nullptr;
+  if constexpr (std::is_same_v<T, float>) {
+    if (l.bf16) {
+#if NRLAB_NATIVE_BF16
+      const int pairs = (K + 1) / 2;  // an odd K reads one padding column (zero)
+      for (int m = 0; m < M; ++m) to_bf16(h + m * ldh, s.a16.data() + static_cast<size_t>(m) * 2 * pairs, 2 * pairs);
+      gemm_bf16(M, pout, pairs, reinterpret_cast<const uint32_t*>(s.a16.data()), pairs, P.wb[i].data(), z, pout, bias);
+#else
+      for (int m = 0; m < M; ++m)
+        for (int k = 0; k < K; ++k) s.rounded[static_cast<size_t>(m) * K + k] = round_to_bf16(h[m * ldh + k]);
+      gemm<T>(M, pout, K, s.rounded.data(), K, 1, P.wt[i].data(), pout, z, pout, bias, false);
+#endif
+      return;
+    }
+  }
+  gemm<T>(M, pout, K, h, ldh, 1, P.wt[i].data(), pout, z, pout, bias, false);
+}
 
 /// Copies rows [row0, row0 + M) of x into the padded input tile (padding stays zero).
 template <class T>
@@ -268,8 +423,7 @@ void forward_tile(const Plan<T>& P, const T* x, int64_t n, int64_t row0, int M, 
     T* z = last ? s.out.data()
            : saved ? saved + n * l.h_offset[i + 1] + row0 * pout
                    : (i % 2 ? s.h1 : s.h0).data();
-    gemm<T>(M, pout, l.dims[i], h, ldh, 1, P.wt[i].data(), pout, z, pout,
-            l.bias ? P.bias[i].data() : nullptr, false);
+    layer_product(P, i, M, h, ldh, z, s);
     if (last) break;
     T* z_keep = saved && needs_z(l) ? saved + n * l.z_offset[i + 1] + row0 * pout : nullptr;
     activate(l, z, z_keep, static_cast<int64_t>(M) * pout);
@@ -421,6 +575,10 @@ FusedMlpLayout make_fused_mlp_layout(std::vector<int> dims, FusedActivation acti
   }
   return l;
 }
+
+bool fused_mlp_native_bf16() { return NRLAB_NATIVE_BF16; }
+
+float round_to_bf16(float x) { return from_bf16(static_cast<uint16_t>(bf16_bits(x))); }
 
 std::string fused_mlp_simd_name() {
   return format("{} ({} floats)", kSimdName, kLanes<float>);

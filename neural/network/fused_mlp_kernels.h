@@ -35,6 +35,12 @@ struct FusedMlpLayout {
   double slope = 0.01;  ///< leaky_relu's negative slope
   double beta = 1.0;    ///< softplus(z) = log(1 + exp(beta z)) / beta (identity above beta z > 20)
   bool bias = true;
+  /// Mixed precision: every layer's product in the forward pass takes its inputs and weights
+  /// rounded to bfloat16 and sums in float32 (AVX512_BF16's dot products where the build has
+  /// them, the same rounding with float32 multiply-adds otherwise); float64 runs ignore it. The
+  /// backward pass stays in full precision (weights and saved activations unrounded). Set it
+  /// after make_fused_mlp_layout().
+  bool bf16 = false;
 
   // Derived by make_fused_mlp_layout():
   std::vector<int> padded;  ///< dims rounded up to the SIMD width
@@ -54,6 +60,10 @@ FusedMlpLayout make_fused_mlp_layout(std::vector<int> dims, FusedActivation acti
 
 /// "avx512 (16 floats)", "avx2 (8 floats)", ...: what this build's kernels use.
 std::string fused_mlp_simd_name();
+/// Whether the bf16 products run on AVX512_BF16 dot products (else float32 emulation).
+bool fused_mlp_native_bf16();
+/// x rounded to the nearest bfloat16 (ties to even; NaN stays NaN), as a float.
+float round_to_bf16(float x);
 
 /// Layer weights in LibTorch's nn::Linear layout: weight[i] is [dims[i+1], dims[i]] row-major,
 /// bias[i] is [dims[i+1]] (ignored without bias).

@@ -20,6 +20,12 @@ MlpConfig MlpConfig::from_config(const Config& cfg) {
   c.bias = cfg.get<bool>("bias", c.bias);
   c.init = cfg.get_choice("init", c.init, {"torch_default", "xavier_uniform"});
   c.implementation = cfg.get_choice("implementation", c.implementation, {"auto", "fused", "torch"});
+  c.precision = cfg.get_choice("precision", c.precision, {"float32", "bf16"});
+  if (c.precision == "bf16" && !c.fused())
+    cfg.fail("precision", c.implementation == "torch"
+                              ? "bf16 runs in the fused MLP only; not with implementation: torch"
+                              : format("bf16 runs in the fused MLP only, which `auto` picks up to width {} (this one is {}); "
+                                       "set implementation: fused", kFusedMaxWidth, c.width));
   // Parameters of the chosen activations only: a `beta` next to `relu` is a mistake.
   if (c.activation == "leaky_relu") {
     c.slope = cfg.get<double>("slope", c.slope);
@@ -37,6 +43,10 @@ MlpConfig MlpConfig::from_config(const Config& cfg) {
       cfg.fail("output_beta", format("must be positive and finite, got {}", c.output_beta));
   }
   return c;
+}
+
+bool MlpConfig::fused() const {
+  return implementation == "fused" || (implementation == "auto" && width <= kFusedMaxWidth);
 }
 
 Mlp::Mlp(int in_dims, int out_dims, const MlpConfig& config)
@@ -60,9 +70,7 @@ Mlp::Mlp(int in_dims, int out_dims, const MlpConfig& config)
     }
     m_layers->push_back(layer);
   }
-  const bool fused = config.implementation == "fused" ||
-                     (config.implementation == "auto" && config.width <= kFusedMaxWidth);
-  if (fused) {
+  if (config.fused()) {
     FusedActivation a = FusedActivation::None;
     switch (m_activation.kind) {
       case Activation::Relu: a = FusedActivation::Relu; break;
@@ -72,8 +80,9 @@ Mlp::Mlp(int in_dims, int out_dims, const MlpConfig& config)
       case Activation::None: a = FusedActivation::None; break;
       default: NR_CHECK_MSG(false, "mlp: no fused form of hidden activation {}", m_activation.to_string());
     }
-    m_fused = c10::make_intrusive<FusedMlpLayoutHolder>(
-        make_fused_mlp_layout(sizes, a, config.slope, config.beta, config.bias));
+    FusedMlpLayout layout = make_fused_mlp_layout(sizes, a, config.slope, config.beta, config.bias);
+    layout.bf16 = config.precision == "bf16";
+    m_fused = c10::make_intrusive<FusedMlpLayoutHolder>(std::move(layout));
   }
 }
 
@@ -108,7 +117,7 @@ std::string Mlp::to_string() const {
   return format("mlp({} -> {} x {} ({}) -> {} ({}), {}, init {}, {}, {} params)", m_in_dims,
                 m_config.width, m_config.n_hidden_layers, m_activation.to_string(), m_out_dims,
                 m_output_activation.to_string(), m_config.bias ? "bias" : "no bias", m_config.init,
-                m_fused ? "fused" : "torch", n_params());
+                m_fused ? (m_config.precision == "bf16" ? "fused bf16" : "fused") : "torch", n_params());
 }
 
 MlpConfig read_mlp(const Config& cfg) {

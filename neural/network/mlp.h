@@ -16,6 +16,9 @@
 namespace nrlab::neural {
 
 /// The typed config of an MLP (schema `network`); every field is a config key.
+/// Widest hidden layer `implementation: auto` runs fused (`nrlab bench training` compares both).
+inline constexpr int kFusedMaxWidth = 128;
+
 struct MlpConfig {
   int width = 64;                          ///< neurons per hidden layer (>= 1)
   int n_hidden_layers = 2;                 ///< hidden layers (>= 0; 0 = one linear map in -> out)
@@ -33,14 +36,19 @@ struct MlpConfig {
   /// layers (the reference, and the way to second derivatives); `auto`: fused when the width
   /// is at most kFusedMaxWidth (where it was measured to win), else torch.
   std::string implementation = "auto";
+  /// `float32`, or `bf16`: the fused forward pass multiplies bfloat16-rounded inputs and
+  /// weights and sums in float32 (mixed precision; the backward stays float32; float64 inputs
+  /// run in full precision). `nrlab bench training` measures its speed and error.
+  std::string precision = "float32";
+
+  /// Whether this config runs the fused kernel (implementation fused, or auto up to
+  /// kFusedMaxWidth).
+  bool fused() const;
 
   /// Reads and validates the keys (ConfigError with file:line for a bad value); `slope`,
   /// `beta` and `output_beta` are read only when their activation is chosen (strict keys).
   static MlpConfig from_config(const Config& cfg);
 };
-
-/// Widest hidden layer `implementation: auto` runs fused (`nrlab bench training` compares both).
-inline constexpr int kFusedMaxWidth = 128;
 
 class Mlp : public torch::nn::Module {
  public:

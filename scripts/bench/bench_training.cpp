@@ -26,9 +26,9 @@ using neural::ParamGroup;
 /// Best-of samples per second of forward + backward + Adam (or the forward alone, without
 /// autograd) on a 32 -> 3 x width (ReLU) -> 3 MLP of the given implementation.
 double mlp_samples_per_second(const std::string& implementation, int width, bool train,
-                              int64_t batch, int repetitions) {
+                              int64_t batch, int repetitions, const std::string& precision = "float32") {
   Config net = Config::parse(format("width: {}\nn_hidden_layers: 3\nactivation: relu\n"
-                                    "implementation: {}\n", width, implementation),
+                                    "implementation: {}\nprecision: {}\n", width, implementation, precision),
                              "<bench>", "network");
   auto mlp = neural::create_mlp(net, 32, 3);
   auto opt = neural::create_optimizer(Config::parse("lr: 1.0e-3\n", "<bench>", "train"),
@@ -55,6 +55,31 @@ double mlp_samples_per_second(const std::string& implementation, int width, bool
   return static_cast<double>(batch) / best;
 }
 
+/// The fused forward's error against the same MLP in float64 (LibTorch layers), on 65536 inputs
+/// U(0, 1): RMS and max of |y - y64|, relative to the RMS of y64.
+struct ForwardError {
+  double rms = 0, max = 0;
+};
+ForwardError fused_forward_error(int width, const std::string& precision) {
+  torch::manual_seed(static_cast<uint64_t>(width));
+  Config net = Config::parse(format("width: {}\nn_hidden_layers: 3\nactivation: relu\n"
+                                    "implementation: fused\nprecision: {}\n", width, precision),
+                             "<bench>", "network");
+  Config ref_net = Config::parse(format("width: {}\nn_hidden_layers: 3\nactivation: relu\n"
+                                        "implementation: torch\n", width),
+                                 "<bench>", "network");
+  auto mlp = neural::create_mlp(net, 32, 3);
+  auto ref = neural::create_mlp(ref_net, 32, 3);
+  torch::NoGradGuard no_grad;
+  for (size_t i = 0; i < mlp->parameters().size(); ++i) ref->parameters()[i].copy_(mlp->parameters()[i]);
+  ref->to(torch::kFloat64);
+  const torch::Tensor x = torch::rand({65536, 32});
+  const torch::Tensor y = mlp->forward(x).to(torch::kFloat64), y64 = ref->forward(x.to(torch::kFloat64));
+  const double scale = y64.pow(2).mean().sqrt().item<double>();
+  const torch::Tensor e = (y - y64).abs();
+  return {e.pow(2).mean().sqrt().item<double>() / scale, e.max().item<double>() / scale};
+}
+
 }  // namespace
 
 int run_training_bench(const TrainingBenchOptions& o) {
@@ -65,23 +90,33 @@ int run_training_bench(const TrainingBenchOptions& o) {
               "M samples/s of forward + backward + Adam (train) and of the forward without autograd"
               " (infer):\n",
               static_cast<long long>(o.batch), o.repetitions, neural::fused_mlp_simd_name().c_str());
-  std::printf("  %5s %5s %7s | %9s %9s %6s |\n", "width", "pass", "threads", "libtorch", "fused",
-              "ratio");
+  std::printf("  bf16: the fused forward's products in bfloat16 (%s), the backward in float32\n",
+              neural::fused_mlp_native_bf16() ? "AVX512_BF16 dot products" : "emulated with float32 FMA");
+  std::printf("  %5s %5s %7s | %9s %9s %6s | %9s %6s |\n", "width", "pass", "threads", "libtorch", "fused",
+              "ratio", "bf16", "/fused");
   for (int width : o.widths)
     for (bool train : {true, false}) {
-      double rate[2][3] = {{0, 0, 0}, {0, 0, 0}};  // [torch, fused][threads]
+      double rate[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};  // [torch, fused, bf16][threads]
       for (int t : {1, 2}) {
         set_num_threads(t);
         rate[0][t] = mlp_samples_per_second("torch", width, train, o.batch, o.repetitions);
         rate[1][t] = mlp_samples_per_second("fused", width, train, o.batch, o.repetitions);
-        std::printf("  %5d %5s %7d | %9.3f %9.3f %5.2fx |", width, train ? "train" : "infer", t,
-                    rate[0][t] * 1e-6, rate[1][t] * 1e-6, rate[1][t] / rate[0][t]);
+        rate[2][t] = mlp_samples_per_second("fused", width, train, o.batch, o.repetitions, "bf16");
+        std::printf("  %5d %5s %7d | %9.3f %9.3f %5.2fx | %9.3f %5.2fx |", width, train ? "train" : "infer", t,
+                    rate[0][t] * 1e-6, rate[1][t] * 1e-6, rate[1][t] / rate[0][t], rate[2][t] * 1e-6,
+                    rate[2][t] / rate[1][t]);
         if (t == 2)
-          std::printf(" 2-thread scaling: libtorch %.2fx, fused %.2fx", rate[0][2] / rate[0][1],
-                      rate[1][2] / rate[1][1]);
+          std::printf(" 2-thread scaling: libtorch %.2fx, fused %.2fx, bf16 %.2fx", rate[0][2] / rate[0][1],
+                      rate[1][2] / rate[1][1], rate[2][2] / rate[2][1]);
         std::printf("\n");
       }
     }
+  std::printf("\nforward error against float64 (65536 inputs U(0, 1); |y - y64| relative to RMS(y64)):\n");
+  std::printf("  %5s | %10s %10s | %10s %10s\n", "width", "f32 rms", "f32 max", "bf16 rms", "bf16 max");
+  for (int width : o.widths) {
+    const ForwardError f = fused_forward_error(width, "float32"), b = fused_forward_error(width, "bf16");
+    std::printf("  %5d | %10.2e %10.2e | %10.2e %10.2e\n", width, f.rms, f.max, b.rms, b.max);
+  }
 
   if (!o.skip_image_fit) {
     set_num_threads(2);

@@ -1,5 +1,6 @@
 // The fused CPU MLP against LibTorch's layers (float64 and float32), finite differences, tile
-// borders and odd batch sizes, thread counts, NaN and second derivatives.
+// borders and odd batch sizes, thread counts, NaN and second derivatives; the bf16 forward
+// against its definition.
 // nrlab-test-labels: unit
 #include "core/base/error.h"
 #include "core/base/parallel.h"
@@ -229,6 +230,116 @@ TEST(FusedMlp, SecondDerivativesAreAnExplicitError) {
   EXPECT_NO_THROW(g[0].sum().backward());
 }
 
+/// t rounded to bfloat16 element by element (through float32).
+torch::Tensor round_bf16(const torch::Tensor& t) {
+  torch::Tensor f = t.to(torch::kFloat32).contiguous().clone();
+  float* p = f.data_ptr<float>();
+  for (int64_t i = 0; i < f.numel(); ++i) p[i] = neural::round_to_bf16(p[i]);
+  return f.to(t.scalar_type());
+}
+
+/// The hidden activation of config() in float64.
+torch::Tensor hidden_activation(const std::string& act, const torch::Tensor& z) {
+  if (act == "relu") return torch::relu(z);
+  if (act == "leaky_relu") return torch::leaky_relu(z, 0.1);
+  if (act == "softplus") return torch::softplus(z, 2.0, 20.0);
+  if (act == "silu") return torch::silu(z);
+  return z;
+}
+
+/// The bf16 forward's definition in float64: every layer multiplies its input and weights
+/// rounded to bf16 (the sums exact).
+torch::Tensor bf16_reference(Mlp& reference, const std::string& act, const torch::Tensor& x, bool bias) {
+  torch::NoGradGuard no_grad;
+  auto params = reference.parameters();
+  const size_t per_layer = bias ? 2 : 1, layers = params.size() / per_layer;
+  torch::Tensor h = x.to(torch::kFloat64);
+  for (size_t i = 0; i < layers; ++i) {
+    const torch::Tensor w = round_bf16(params[per_layer * i].to(torch::kFloat64));
+    h = torch::matmul(round_bf16(h), w.t());
+    if (bias) h = h + params[per_layer * i + 1].to(torch::kFloat64);
+    if (i + 1 < layers) h = hidden_activation(act, h);
+  }
+  return h;
+}
+
+TEST(FusedMlp, RoundToBf16IsRoundToNearestEven) {
+  EXPECT_EQ(neural::round_to_bf16(1.f), 1.f);
+  EXPECT_EQ(neural::round_to_bf16(1.f + 0x1p-7f), 1.f + 0x1p-7f);        // representable
+  EXPECT_EQ(neural::round_to_bf16(1.f + 0x1p-8f), 1.f);                  // tie: to even
+  EXPECT_EQ(neural::round_to_bf16(1.f + 3 * 0x1p-8f), 1.f + 0x1p-6f);    // tie: to even (up)
+  EXPECT_EQ(neural::round_to_bf16(1.f + 0x1p-8f + 0x1p-20f), 1.f + 0x1p-7f);  // above the tie
+  EXPECT_EQ(neural::round_to_bf16(-2.5f), -2.5f);
+  EXPECT_EQ(neural::round_to_bf16(std::numeric_limits<float>::infinity()), std::numeric_limits<float>::infinity());
+  EXPECT_EQ(neural::round_to_bf16(std::numeric_limits<float>::max()), std::numeric_limits<float>::infinity());
+  EXPECT_TRUE(std::isnan(neural::round_to_bf16(std::numeric_limits<float>::quiet_NaN())));
+  EXPECT_TRUE(std::isnan(neural::round_to_bf16(-std::numeric_limits<float>::quiet_NaN())));
+}
+
+TEST(FusedMlp, Bf16ForwardMultipliesRoundedInputsAndWeights) {
+  // Against the definition in float64 (bf16_reference): the kernel's sums are float32, and a
+  // hidden value computed in float32 now and then rounds to the other neighbouring bf16 than
+  // its float64 counterpart, so the RMS error (relative to the output's scale) is at most 3e-4
+  // (measured: up to 8e-5) and the largest within a few bf16 steps of single terms. Against the
+  // unrounded MLP the error is bf16's: measured 3e-3 to 7e-3 RMS; the test wants 1e-4 to 2e-2. Odd input sizes (3, 35) read a padding
+  // column; several tiles and a partial one.
+  const int tile = neural::fused_mlp_tile_rows();
+  for (const std::string& act : kActivations)
+    for (int width : {16, 24, 64, 128})
+      for (auto [in, out, hidden, bias] : {std::tuple{32, 16, 1, true}, std::tuple{3, 3, 2, true},
+                                           std::tuple{35, 1, 3, false}}) {
+        MlpConfig c = config(act, width, hidden, bias);
+        c.precision = "bf16";
+        Pair p = make_pair(in, out, c, torch::kFloat32);
+        const torch::Tensor x = torch::randn({3 * tile + 7, in});
+        torch::NoGradGuard no_grad;
+        const torch::Tensor y = p.fused->forward(x).to(torch::kFloat64);
+        const torch::Tensor exact = p.reference->forward(x).to(torch::kFloat64);
+        const torch::Tensor ref = bf16_reference(*p.reference, act, x, bias);
+        const double scale = ref.pow(2).mean().sqrt().item<double>();
+        const double rms = (y - ref).pow(2).mean().sqrt().item<double>() / scale;
+        const double max = (y - ref).abs().max().item<double>() / scale;
+        const double rms_exact = (y - exact).pow(2).mean().sqrt().item<double>() / scale;
+        const std::string what = format("{} width {} {}->{} x{}", act, width, in, out, hidden);
+        EXPECT_LE(rms, 3e-4) << what;
+        EXPECT_LE(max, 2e-2) << what;
+        EXPECT_GT(rms_exact, 1e-4) << what << ": no bf16 rounding?";
+        EXPECT_LT(rms_exact, 2e-2) << what;
+      }
+}
+
+TEST(FusedMlp, Bf16TrainsWithFloat32GradientsOnAnyThreadCount) {
+  // The backward is float32 on unrounded weights and activations: the gradients are close to
+  // the float32 run's, and 1 and 2 threads give the same bits.
+  const int saved = num_threads();
+  MlpConfig c = config("relu", 64, 2);
+  c.precision = "bf16";
+  Pair p = make_pair(32, 3, c, torch::kFloat32);
+  Pair f = make_pair(32, 3, config("relu", 64, 2), torch::kFloat32);  // the same weights
+  const torch::Tensor x = torch::randn({20 * neural::fused_mlp_tile_rows() + 3, 32});
+  const torch::Tensor w = torch::randn({x.size(0), 3});
+  set_num_threads(1);
+  Result one = run(*p.fused, x, w);
+  set_num_threads(2);
+  Result two = run(*p.fused, x, w);
+  set_num_threads(saved);
+  expect_bitwise(one, two, "bf16 1 vs 2 threads");
+  Result full = run(*f.fused, x, w);
+  EXPECT_FALSE(torch::equal(one.y, full.y));
+  // RMS differences relative to the float32 run's RMS: bf16's rounding, plus ReLU units whose
+  // pre-activation changed sign (each such flip moves dL/dx by a whole weight column, so
+  // element-wise bounds would be loose).
+  auto rms_ratio = [](const torch::Tensor& a, const torch::Tensor& b) {
+    return (a - b).pow(2).mean().sqrt().item<double>() / b.pow(2).mean().sqrt().item<double>();
+  };
+  // Measured: 0.45% for the output, 6.3% for dL/dx, 4-5.6% for the first layers' gradients (this net's
+  // weights, N(0, 0.25), are large: many units sit near their kink).
+  EXPECT_LT(rms_ratio(one.y, full.y), 2e-2);
+  EXPECT_LT(rms_ratio(one.dx, full.dx), 0.15);
+  for (size_t i = 0; i < full.grads.size(); ++i) EXPECT_LT(rms_ratio(one.grads[i], full.grads[i]), 0.15) << i;
+  EXPECT_NE(p.fused->to_string().find("fused bf16"), std::string::npos) << p.fused->to_string();
+}
+
 TEST(FusedMlp, ConfigChoosesTheImplementation) {
   auto make = [](const std::string& yaml) {
     Config cfg = Config::parse(yaml, "<test>", "network");
@@ -242,6 +353,11 @@ TEST(FusedMlp, ConfigChoosesTheImplementation) {
   EXPECT_TRUE(make("{width: 256, implementation: fused}")->fused());
   EXPECT_FALSE(make("{width: 64, implementation: torch}")->fused());
   EXPECT_THROW(make("{implementation: cuda}"), ConfigError);
+  EXPECT_TRUE(make("{width: 64, precision: bf16}")->fused());
+  EXPECT_TRUE(make("{width: 256, implementation: fused, precision: bf16}")->fused());
+  NR_EXPECT_THROW_MSG(make("{width: 64, implementation: torch, precision: bf16}"), ConfigError, "fused MLP only");
+  NR_EXPECT_THROW_MSG(make("{width: 256, precision: bf16}"), ConfigError, "implementation: fused");
+  EXPECT_THROW(make("{precision: fp16}"), ConfigError);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "core/math/spherical_harmonics.h"
 
 #include "core/base/format.h"
+#include "core/base/parallel.h"
 #include "neural/encoding/check_input.h"
 #include "neural/encoding/encoding.h"
 
@@ -30,6 +31,13 @@ class SphericalHarmonicsEncoding : public Encoding {
   /// x: [N, 3] unit directions -> [N, degree^2] basis values.
   torch::Tensor forward(const torch::Tensor& x) override {
     check_encoding_input(x, 3, "spherical_harmonics");
+    // Without a gradient to x (view directions never need one in NeRF): one parallel pass, the
+    // polynomials in double per sample. The tensor path below runs some 60 tensor operations,
+    // which cost NeRF's evaluation about 40 ns per sample.
+    if (!(torch::GradMode::is_enabled() && x.requires_grad()) && x.device().is_cpu()) {
+      if (x.scalar_type() == torch::kFloat32) return values<float>(x.contiguous());
+      if (x.scalar_type() == torch::kFloat64) return values<double>(x.contiguous());
+    }
     std::vector<torch::Tensor> out(static_cast<size_t>(out_dim()));
     out[0] = torch::full({x.size(0)}, kShY00, x.options());
     sh_eval_terms(m_degree - 1, x.select(1, 0), x.select(1, 1), x.select(1, 2), out.data());
@@ -41,6 +49,24 @@ class SphericalHarmonicsEncoding : public Encoding {
   std::string input_domain() const override { return "unit directions, components in [-1, 1]"; }
 
  private:
+  template <class T>
+  torch::Tensor values(const torch::Tensor& x) const {
+    const int64_t n = x.size(0);
+    const int m = out_dim();
+    torch::Tensor out = torch::empty({n, m}, x.options());
+    const T* in = x.data_ptr<T>();
+    T* o = out.data_ptr<T>();
+    parallel_for(n, 1 << 12, [&](int64_t begin, int64_t end, int) {
+      double terms[(kMaxBands) * (kMaxBands)];
+      terms[0] = kShY00;
+      for (int64_t i = begin; i < end; ++i) {
+        sh_eval_terms<double>(m_degree - 1, in[3 * i], in[3 * i + 1], in[3 * i + 2], terms);
+        for (int k = 0; k < m; ++k) o[i * m + k] = static_cast<T>(terms[k]);
+      }
+    });
+    return out;
+  }
+
   int m_degree;
 };
 

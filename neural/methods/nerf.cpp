@@ -357,17 +357,23 @@ class Nerf final : public Method {
     clock.lap(phase.march);
 
     // Every marched sample of the kept rays: box coordinates, directions, t, dt.
-    torch::Tensor x = torch::empty({n, 3}), d = torch::empty({n, 3}), t = torch::empty({n}), dt = torch::empty({n});
+    // (Per-step buffers of up to ~100 MB come from the huge-page block cache: fresh pages cost
+    // their faults on every chunk.)
+    const torch::Tensor like = torch::empty({0});
+    torch::Tensor x = empty_large({n, 3}, like), d = empty_large({n, 3}, like), t = empty_large({n}, like),
+                  dt = empty_large({n}, like);
     float* xp = x.data_ptr<float>();
     float* dp = d.data_ptr<float>();
     const Vec3f lo = m_box.min, extent = m_box.diagonal();
-    for (int64_t i = 0; i < n; ++i) {
-      const int32_t r = s.ray_index[static_cast<size_t>(i)];
-      for (int a = 0; a < 3; ++a) {
-        xp[3 * i + a] = (s.positions[static_cast<size_t>(3 * i + a)] - lo[a]) / extent[a];
-        dp[3 * i + a] = dirs[static_cast<size_t>(3 * r + a)];
+    parallel_for(n, 1 << 14, [&](int64_t begin, int64_t end, int) {
+      for (int64_t i = begin; i < end; ++i) {
+        const int32_t r = s.ray_index[static_cast<size_t>(i)];
+        for (int a = 0; a < 3; ++a) {
+          xp[3 * i + a] = (s.positions[static_cast<size_t>(3 * i + a)] - lo[a]) / extent[a];
+          dp[3 * i + a] = dirs[static_cast<size_t>(3 * r + a)];
+        }
       }
-    }
+    });
     std::memcpy(t.data_ptr<float>(), s.t.data(), static_cast<size_t>(n) * sizeof(float));
     std::memcpy(dt.data_ptr<float>(), s.dt.data(), static_cast<size_t>(n) * sizeof(float));
     torch::Tensor rays = torch::from_blob(s.rays.data(), {n_rays, 2}, torch::kInt64).clone();
@@ -378,8 +384,8 @@ class Nerf final : public Method {
     // still visible, and the transmittance, accumulated with the compositing's own arithmetic,
     // says which rays are done. Samples behind a ray's termination point are never evaluated.
     // In training the position encodings are kept: the live samples' gradient pass reuses them.
-    torch::Tensor sigma_all = torch::zeros({n}), geometry_all, encoded_all;
-    if (!training) geometry_all = torch::empty({n, NerfModel::kGeometryFeatures});
+    torch::Tensor sigma_all = empty_large({n}, like).zero_(), geometry_all, encoded_all;
+    if (!training) geometry_all = empty_large({n, NerfModel::kGeometryFeatures}, like);
     std::vector<int64_t> live_counts(static_cast<size_t>(n_rays), 0), evaluated(static_cast<size_t>(n_rays), 0);
     std::vector<double> transmittance(static_cast<size_t>(n_rays), 1.0);
     std::vector<int64_t> active;
@@ -474,7 +480,7 @@ class Nerf final : public Method {
     } else {
       sigma = gather_rows(sigma_all, index);
       const torch::Tensor geometry = gather_rows(geometry_all, index), d_live = gather_rows(d, index);
-      rgb = torch::empty({n_live, 3});
+      rgb = empty_large({n_live, 3}, like);
       for (int64_t b = 0; b < n_live; b += kBlock) {
         const int64_t c = std::min(kBlock, n_live - b);
         rgb.narrow(0, b, c).copy_(m_model->color(geometry.narrow(0, b, c), d_live.narrow(0, b, c)));

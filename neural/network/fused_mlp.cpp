@@ -40,7 +40,7 @@ torch::Tensor run_forward(const FusedMlpLayout& l, const torch::Tensor& x,
                           const torch::Tensor& saved) {
   static Timer& forward_timer = timer("mlp.fused_forward");
   ScopedTimer scoped(forward_timer);
-  torch::Tensor y = torch::empty({x.size(0), l.out_dims()}, x.options());
+  torch::Tensor y = empty_large({x.size(0), l.out_dims()}, x);
   if (x.scalar_type() == torch::kFloat32)
     forward_in<float>(l, x, w, b, saved, y);
   else

@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "core/base/error.h"
+#include "core/base/parallel.h"
 #include "core/math/spherical_harmonics.h"
 #include "neural/encoding/contraction.h"
 #include "neural/encoding/encoding.h"
@@ -305,6 +306,30 @@ TEST(SphericalHarmonicsEncoding, MatchesTheCoreBasis) {
     float ref[25];
     sh_eval(4, Vec3f(d[i][0].item<float>(), d[i][1].item<float>(), d[i][2].item<float>()), ref);
     for (int k = 0; k < 25; ++k) EXPECT_NEAR(y[i][k].item<float>(), ref[k], 1e-6f) << k;
+  }
+}
+
+TEST(SphericalHarmonicsEncoding, TheValuePathMatchesTheTensorPath) {
+  // Without a gradient to the input the basis is evaluated per sample in one pass; with one,
+  // by tensor operations (differentiable). The same values (float64: to rounding; float32:
+  // the per-sample path rounds once, the tensor path per operation), for non-unit and
+  // non-contiguous inputs too, on 1 and 2 threads.
+  torch::manual_seed(4);
+  for (int degree = 1; degree <= 5; ++degree) {
+    EncodingPtr e = make(format("{{type: spherical_harmonics, degree: {}}}", degree), 3);
+    torch::Tensor raw = torch::randn({10001, 4}, torch::kFloat64);
+    raw = raw / raw.norm(2, 1, true) * (0.5 + torch::rand({10001, 1}, torch::kFloat64));  // lengths 0.5-1.5
+    const torch::Tensor d = raw.narrow(1, 1, 3);  // strided rows, not unit
+    torch::Tensor with_grad = e->forward(d.clone().requires_grad_(true)).detach();
+    for (int threads : {1, 2}) {
+      set_num_threads(threads);
+      torch::NoGradGuard no_grad;
+      EXPECT_LT((e->forward(d) - with_grad).abs().max().item<double>(), 1e-12) << degree;
+      const torch::Tensor f = e->forward(d.to(torch::kFloat32));
+      EXPECT_EQ(f.scalar_type(), torch::kFloat32);
+      EXPECT_LT((f.to(torch::kFloat64) - with_grad).abs().max().item<double>(), 5e-5) << degree;
+    }
+    set_num_threads(0);
   }
 }
 

@@ -106,52 +106,56 @@ torch::Tensor empty_large(at::IntArrayRef sizes, const torch::Tensor& like) {
 
 namespace {
 
-/// Bytes per row of a contiguous tensor with at least one dimension.
+/// Bytes per row (dimension 0) of a contiguous tensor with at least one dimension; also for a
+/// tensor of no rows.
 size_t row_bytes(const torch::Tensor& t) {
-  return static_cast<size_t>(t.numel() / std::max<int64_t>(1, t.size(0))) * t.element_size();
+  int64_t elements = 1;
+  for (int64_t d = 1; d < t.dim(); ++d) elements *= t.size(d);
+  return static_cast<size_t>(elements) * t.element_size();
 }
 
-void check_rows(const torch::Tensor& t, const torch::Tensor& index, int64_t rows, const char* what) {
-  NR_CHECK_MSG(t.device().is_cpu() && t.is_contiguous() && t.dim() >= 1, "{}: needs a contiguous CPU tensor", what);
+/// The row copies of gather_rows() (row i of `to` from row index[i] of `from`) and
+/// scatter_rows() (the other way round), in parallel; each chunk checks its indices against
+/// `rows` (the indexed tensor's) before it copies.
+void copy_rows(const torch::Tensor& from_t, torch::Tensor& to_t, const torch::Tensor& index, bool gather,
+               const char* what) {
+  const torch::Tensor& indexed = gather ? from_t : to_t;
+  NR_CHECK_MSG(from_t.device().is_cpu() && to_t.device().is_cpu() && from_t.is_contiguous() && to_t.is_contiguous() &&
+                   from_t.dim() >= 1 && from_t.dim() == to_t.dim() && from_t.scalar_type() == to_t.scalar_type() &&
+                   row_bytes(from_t) == row_bytes(to_t) && (gather ? to_t : from_t).size(0) == index.numel(),
+               "{}: needs contiguous CPU tensors of one dtype and row shape, [index rows] on the unindexed side", what);
   NR_CHECK_MSG(index.scalar_type() == torch::kInt64 && index.dim() == 1 && index.is_contiguous(),
                "{}: the index must be a contiguous 1-D int64 tensor", what);
+  const size_t bytes = row_bytes(from_t);
+  const int64_t rows = indexed.size(0);
+  const auto* from = static_cast<const char*>(from_t.data_ptr());
+  auto* to = static_cast<char*>(to_t.data_ptr());
   const int64_t* ip = index.data_ptr<int64_t>();
-  bool ok = true;
-  for (int64_t i = 0; i < index.numel(); ++i) ok &= ip[i] >= 0 && ip[i] < rows;
-  NR_CHECK_MSG(ok, "{}: an index is outside [0, {})", what, rows);
+  const int64_t grain = std::max<int64_t>(1, (64 << 10) / static_cast<int64_t>(std::max<size_t>(1, bytes)));
+  parallel_for(index.numel(), grain, [&](int64_t b, int64_t e, int) {
+    bool ok = true;
+    for (int64_t i = b; i < e; ++i) ok &= ip[i] >= 0 && ip[i] < rows;
+    NR_CHECK_MSG(ok, "{}: an index is outside [0, {})", what, rows);
+    for (int64_t i = b; i < e; ++i) {
+      const int64_t src = gather ? ip[i] : i, dst = gather ? i : ip[i];
+      std::memcpy(to + dst * static_cast<int64_t>(bytes), from + src * static_cast<int64_t>(bytes), bytes);
+    }
+  });
 }
 
 }  // namespace
 
 torch::Tensor gather_rows(const torch::Tensor& src, const torch::Tensor& index) {
-  check_rows(src, index, src.size(0), "gather_rows");
+  NR_CHECK_MSG(src.dim() >= 1, "gather_rows: src needs a dimension to index");
   std::vector<int64_t> sizes = src.sizes().vec();
   sizes[0] = index.numel();
   torch::Tensor out = empty_large(sizes, src);
-  const size_t bytes = row_bytes(src);
-  const auto* from = static_cast<const char*>(src.data_ptr());
-  auto* to = static_cast<char*>(out.data_ptr());
-  const int64_t* ip = index.data_ptr<int64_t>();
-  parallel_for(index.numel(), std::max<int64_t>(1, (64 << 10) / static_cast<int64_t>(std::max<size_t>(1, bytes))),
-               [&](int64_t b, int64_t e, int) {
-                 for (int64_t i = b; i < e; ++i) std::memcpy(to + i * bytes, from + ip[i] * bytes, bytes);
-               });
+  copy_rows(src, out, index, true, "gather_rows");
   return out;
 }
 
 void scatter_rows(torch::Tensor& dst, const torch::Tensor& index, const torch::Tensor& src) {
-  check_rows(dst, index, dst.size(0), "scatter_rows");
-  NR_CHECK_MSG(src.is_contiguous() && src.scalar_type() == dst.scalar_type() && src.dim() == dst.dim() &&
-                   src.size(0) == index.numel() && row_bytes(src) == row_bytes(dst),
-               "scatter_rows: src must be contiguous, [index rows, dst's row shape], dst's dtype");
-  const size_t bytes = row_bytes(dst);
-  const auto* from = static_cast<const char*>(src.data_ptr());
-  auto* to = static_cast<char*>(dst.data_ptr());
-  const int64_t* ip = index.data_ptr<int64_t>();
-  parallel_for(index.numel(), std::max<int64_t>(1, (64 << 10) / static_cast<int64_t>(std::max<size_t>(1, bytes))),
-               [&](int64_t b, int64_t e, int) {
-                 for (int64_t i = b; i < e; ++i) std::memcpy(to + ip[i] * bytes, from + i * bytes, bytes);
-               });
+  copy_rows(src, dst, index, false, "scatter_rows");
 }
 
 }  // namespace nrlab::neural

@@ -379,13 +379,15 @@ class Nerf final : public Method {
     torch::Tensor rays = torch::from_blob(s.rays.data(), {n_rays, 2}, torch::kInt64).clone();
     clock.lap(phase.samples);
 
-    // 1. Densities (and, when evaluating, the geometry features) without gradients, front to
+    // 1. Densities (and, when evaluating, the live samples' colours) without gradients, front to
     // back in rounds: each round evaluates the next samples (16, 16, 32, 32, 64, ...) of the rays
     // still visible, and the transmittance, accumulated with the compositing's own arithmetic,
     // says which rays are done. Samples behind a ray's termination point are never evaluated.
     // In training the position encodings are kept: the live samples' gradient pass reuses them.
-    torch::Tensor sigma_all = empty_large({n}, like).zero_(), geometry_all, encoded_all;
-    if (!training) geometry_all = empty_large({n, NerfModel::kGeometryFeatures}, like);
+    // When evaluating, each round's live samples get their colour right away, from the round's
+    // geometry features (never stored for all samples).
+    torch::Tensor sigma_all = empty_large({n}, like).zero_(), rgb_all, encoded_all;
+    if (!training) rgb_all = empty_large({n, 3}, like);
     std::vector<int64_t> live_counts(static_cast<size_t>(n_rays), 0), evaluated(static_cast<size_t>(n_rays), 0);
     std::vector<double> transmittance(static_cast<size_t>(n_rays), 1.0);
     std::vector<int64_t> active;
@@ -398,15 +400,18 @@ class Nerf final : public Method {
       const float* dtp = s.dt.data();
       const double min_t = co.min_transmittance;
       for (int64_t round = 0, round_samples = 16; !active.empty(); round_samples *= 1 + (round++ % 2)) {
-        std::vector<int64_t> idx;
-        for (int64_t r : active) {
-          const size_t q = static_cast<size_t>(r);
+        std::vector<int64_t> idx, round_from(active.size());
+        for (size_t a = 0; a < active.size(); ++a) {
+          const size_t q = static_cast<size_t>(active[a]);
           const int64_t first = s.rays[2 * q], to = std::min(counts[q], evaluated[q] + round_samples);
+          round_from[a] = evaluated[q];
           for (int64_t j = evaluated[q]; j < to; ++j) idx.push_back(first + j);
           evaluated[q] = to;
         }
         n_evaluated += static_cast<int64_t>(idx.size());
         const torch::Tensor index = torch::from_blob(idx.data(), {static_cast<int64_t>(idx.size())}, torch::kInt64);
+        torch::Tensor geometry_round;
+        if (!training) geometry_round = empty_large({index.size(0), NerfModel::kGeometryFeatures}, like);
         for (int64_t b = 0; b < index.size(0); b += kBlock) {
           const torch::Tensor block = index.narrow(0, b, std::min(kBlock, index.size(0) - b));
           torch::Tensor encoded = m_model->encode_position(gather_rows(x, block)).contiguous();
@@ -416,7 +421,7 @@ class Nerf final : public Method {
           }
           auto [sigma, geometry] = m_model->density_from(encoded);
           scatter_rows(sigma_all, block, sigma.contiguous());
-          if (!training) scatter_rows(geometry_all, block, geometry.contiguous());
+          if (!training) geometry_round.narrow(0, b, block.size(0)).copy_(geometry);
         }
         clock.lap(phase.density);
         // composite()'s loop: sample k counts while the transmittance in front of it is >= min_t.
@@ -437,8 +442,31 @@ class Nerf final : public Method {
         std::vector<int64_t> next;
         for (size_t a = 0; a < active.size(); ++a)
           if (more[a]) next.push_back(active[a]);
-        active.swap(next);
         clock.lap(phase.termination);
+        if (!training) {
+          // This round's samples in front of their ray's termination: [from, live count).
+          std::vector<int64_t> rows, samples;
+          for (size_t a = 0, p = 0; a < active.size(); ++a) {
+            const size_t q = static_cast<size_t>(active[a]);
+            const int64_t first = s.rays[2 * q];
+            for (int64_t j = round_from[a]; j < evaluated[q]; ++j, ++p)
+              if (j < live_counts[q]) {
+                rows.push_back(static_cast<int64_t>(p));
+                samples.push_back(first + j);
+              }
+          }
+          const auto m = static_cast<int64_t>(rows.size());
+          const torch::Tensor row_index = torch::from_blob(rows.data(), {m}, torch::kInt64);
+          const torch::Tensor sample_index = torch::from_blob(samples.data(), {m}, torch::kInt64);
+          for (int64_t b = 0; b < m; b += kBlock) {
+            const int64_t c = std::min(kBlock, m - b);
+            const torch::Tensor at = sample_index.narrow(0, b, c);
+            const torch::Tensor rgb = m_model->color(gather_rows(geometry_round, row_index.narrow(0, b, c)), gather_rows(d, at));
+            scatter_rows(rgb_all, at, rgb.contiguous());
+          }
+          clock.lap(phase.fields);
+        }
+        active.swap(next);
       }
     }
 
@@ -479,12 +507,7 @@ class Nerf final : public Method {
       rgb = m_model->color(geometry, gather_rows(d, index));
     } else {
       sigma = gather_rows(sigma_all, index);
-      const torch::Tensor geometry = gather_rows(geometry_all, index), d_live = gather_rows(d, index);
-      rgb = empty_large({n_live, 3}, like);
-      for (int64_t b = 0; b < n_live; b += kBlock) {
-        const int64_t c = std::min(kBlock, n_live - b);
-        rgb.narrow(0, b, c).copy_(m_model->color(geometry.narrow(0, b, c), d_live.narrow(0, b, c)));
-      }
+      rgb = gather_rows(rgb_all, index);
     }
     clock.lap(phase.fields);
     CompositeResult r = composite(sigma, rgb, t_live, dt_live, live_rays, background, co);

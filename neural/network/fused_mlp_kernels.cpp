@@ -72,8 +72,6 @@ inline void store(T* p, const typename Simd<T>::V& v) {
 }
 
 // bfloat16: the upper 16 bits of a float32, rounded to nearest even.
-typedef uint32_t U32x16 __attribute__((vector_size(64)));
-
 inline uint32_t bf16_bits(float x) {
   uint32_t u;
   std::memcpy(&u, &x, sizeof u);
@@ -81,25 +79,22 @@ inline uint32_t bf16_bits(float x) {
   return (u + 0x7fffu + ((u >> 16) & 1u)) >> 16;
 }
 
-/// dst[0, n) = the bf16 bits of src[0, n): AVX512_BF16's conversion where the build has it
-/// (which also flushes subnormal inputs to zero), else 16 at a time as bf16_bits() does.
+#if NRLAB_NATIVE_BF16
+/// dst[0, n) = src[0, n) as bf16 (AVX512_BF16's conversion: nearest even, subnormal inputs
+/// flushed to zero).
 void to_bf16(const float* src, uint16_t* dst, int64_t n) {
   int64_t i = 0;
-#if NRLAB_NATIVE_BF16
   for (; i + 32 <= n; i += 32) {
     const __m512bh r = _mm512_cvtne2ps_pbh(_mm512_loadu_ps(src + i + 16), _mm512_loadu_ps(src + i));
     _mm512_storeu_si512(dst + i, (__m512i)r);
   }
-#endif
-  for (; i + 16 <= n; i += 16) {
-    U32x16 u;
-    std::memcpy(&u, src + i, sizeof u);
-    const auto nan = (u & 0x7fffffffu) > 0x7f800000u;
-    const U32x16 r = nan ? ((u >> 16) | 0x40u) : (u + 0x7fffu + ((u >> 16) & 1u)) >> 16;
-    for (int j = 0; j < 16; ++j) dst[i + j] = static_cast<uint16_t>(r[j]);
+  for (; i < n; i += 16) {
+    const auto k = static_cast<__mmask16>((1u << std::min<int64_t>(16, n - i)) - 1);
+    const __m256bh r = _mm512_cvtneps_pbh(_mm512_maskz_loadu_ps(k, src + i));
+    _mm256_mask_storeu_epi16(dst + i, k, (__m256i)r);
   }
-  for (; i < n; ++i) dst[i] = static_cast<uint16_t>(bf16_bits(src[i]));
 }
+#endif
 
 inline float from_bf16(uint16_t b) {
   const uint32_t u = static_cast<uint32_t>(b) << 16;

@@ -15,10 +15,10 @@
 
 namespace nrlab::neural {
 
-/// The typed config of an MLP (schema `network`); every field is a config key.
 /// Widest hidden layer `implementation: auto` runs fused (`nrlab bench training` compares both).
 inline constexpr int kFusedMaxWidth = 128;
 
+/// The typed config of an MLP (schema `network`); every field is a config key.
 struct MlpConfig {
   int width = 64;                          ///< neurons per hidden layer (>= 1)
   int n_hidden_layers = 2;                 ///< hidden layers (>= 0; 0 = one linear map in -> out)

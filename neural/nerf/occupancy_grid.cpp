@@ -54,9 +54,10 @@ int64_t OccupancyGrid::occupied_count() const {
 
 void OccupancyGrid::update(const DensityFn& density, Pcg32& rng) {
   // The cells to look at: all during warm-up, later a quarter drawn at random (with repeats)
-  // plus every occupied one. They are listed in cell order (with a cell drawn k times listed k
-  // times): neighbouring points read neighbouring hash-grid entries, which the density pass
-  // finds in cache, where a list in draw order would jump across the table at every point.
+  // plus every occupied one. They are listed in cell order (a cell drawn k times k times), so
+  // consecutive points share the coarse levels' hash-grid entries instead of jumping across
+  // the table at every point. The density field's evaluation is most of an update's time
+  // (docs/measurements.md).
   const size_t n_cells = m_density.size();
   const bool warmup = m_updates < m_options.warmup_updates;
   std::vector<uint8_t> looks(n_cells, warmup ? 1 : 0);

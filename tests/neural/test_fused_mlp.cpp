@@ -297,11 +297,11 @@ TEST(FusedMlp, Bf16ForwardMultipliesRoundedInputsAndWeights) {
         const torch::Tensor exact = p.reference->forward(x).to(torch::kFloat64);
         const torch::Tensor ref = bf16_reference(*p.reference, act, x, bias);
         const double scale = ref.pow(2).mean().sqrt().item<double>();
-        const double rms = (y - ref).pow(2).mean().sqrt().item<double>() / scale;
+        const double rms_error = (y - ref).pow(2).mean().sqrt().item<double>() / scale;
         const double max = (y - ref).abs().max().item<double>() / scale;
         const double rms_exact = (y - exact).pow(2).mean().sqrt().item<double>() / scale;
         const std::string what = format("{} width {} {}->{} x{}", act, width, in, out, hidden);
-        EXPECT_LE(rms, 3e-4) << what;
+        EXPECT_LE(rms_error, 3e-4) << what;
         EXPECT_LE(max, 2e-2) << what;
         EXPECT_GT(rms_exact, 1e-4) << what << ": no bf16 rounding?";
         EXPECT_LT(rms_exact, 2e-2) << what;

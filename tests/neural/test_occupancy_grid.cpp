@@ -89,10 +89,16 @@ void random_rays(int n, uint64_t seed, std::vector<float>& o, std::vector<float>
   }
 }
 
-TEST(OccupancyGrid, MarchingSkipsEmptySpaceButNeverTheSurface) {
+/// A 32^3 grid after `updates` updates from the sphere (warm-up included).
+OccupancyGrid sphere_grid(int updates) {
   OccupancyGrid grid(options(32));
   Pcg32 rng(3, 4);
-  for (int i = 0; i < 5; ++i) grid.update(sphere_density, rng);
+  for (int i = 0; i < updates; ++i) grid.update(sphere_density, rng);
+  return grid;
+}
+
+TEST(OccupancyGrid, MarchingSkipsEmptySpaceButNeverTheSurface) {
+  const OccupancyGrid grid = sphere_grid(5);
   const int n = 400;
   std::vector<float> o, d;
   random_rays(n, 5, o, d);
@@ -145,9 +151,7 @@ TEST(OccupancyGrid, MarchingSkipsEmptySpaceButNeverTheSurface) {
 TEST(OccupancyGrid, ParallelMarchingGivesTheSamplesOfOneRayAtATime) {
   // Enough rays for many parallel chunks: the joined result must equal marching each ray on
   // its own (offsets, ray indices, positions), with 1 and 2 threads.
-  OccupancyGrid grid(options(32));
-  Pcg32 rng(3, 4);
-  for (int i = 0; i < 3; ++i) grid.update(sphere_density, rng);
+  const OccupancyGrid grid = sphere_grid(3);
   const int n = 1500;
   std::vector<float> o, d;
   random_rays(n, 7, o, d);

@@ -2,10 +2,16 @@
 // point per vector lane:
 //  (1) setup: positions, cells and per-axis weights, the 2^D corner indices (hash or row-major)
 //      and corner weights, all in registers, stored once into a small stash (L1);
-//  (2) accumulation: each point sums its corners' rows, one F-wide load per corner, into a
-//      level-major scratch ([L, m, F]: contiguous writes, where writing a level's F floats
-//      into every output row costs a cache miss per point and level);
-//  (3) one pass at the end copies the scratch into the output rows ([m, L * F]).
+//  (2) accumulation: each point sums its corners' rows into a level-major scratch ([L, m, F]:
+//      contiguous writes, where writing a level's F floats into every output row costs a cache
+//      miss per point and level). F = 1 and 2 gather a corner's rows for 16 or 8 points at a
+//      time; F = 4 and 8 load them point by point, one F-wide load per corner;
+//  (3) one pass at the end copies the scratch into the output rows ([m, L * F]); for F = 2 an
+//      8 x 8 transpose of 64-bit elements moves 8 levels of 8 points at a time.
+// Both forms of (2) measured alike on this machine's AMD Zen 5 (about 1.1 cycles per table
+// row when every row is in L1): the gathers' 128 elements per point (16 levels x 8 corners)
+// cost what the scalar loop's 384 loads (index, weight, row) do. Gathers and the transpose
+// in (3) together measured 4% faster than point-by-point loads (T=2^15, L=16, 1 thread).
 // Setup of block j runs before accumulation of block j-1 so that, on levels whose table exceeds
 // the L2, block j's rows can be prefetched while block j-1 is summed.
 //
@@ -137,13 +143,56 @@ NRLAB_AVX512 inline __m256 madd(__m256 w, __m256 v, __m256 acc) {
   return kFused ? _mm256_fmadd_ps(w, v, acc) : _mm256_add_ps(acc, _mm256_mul_ps(w, v));
 }
 
-/// Step (2): point i of the block writes its level's F features at out[i * out_stride].
+template <bool kFused>
+NRLAB_AVX512 inline __m512 madd(__m512 w, __m512 v, __m512 acc) {
+  return kFused ? _mm512_fmadd_ps(w, v, acc) : _mm512_add_ps(acc, _mm512_mul_ps(w, v));
+}
+
+/// Step (2): point i of the block writes its level's F features at out[i * kF].
 template <int kD, int kF, bool kFused>
-NRLAB_AVX512 inline void accumulate_block(const float* table, const Stash& s, int nb, float* out,
-                                          int64_t out_stride) {
+NRLAB_AVX512 inline void accumulate_block(const float* table, const Stash& s, int nb, float* out) {
   constexpr int kCorners = 1 << kD;
+  if constexpr (kF == 1) {
+    // One gather per corner fetches the block's 16 rows.
+    const __mmask16 lanes = static_cast<__mmask16>(nb >= kLanes ? 0xffff : (1u << nb) - 1);
+    __m512 acc = _mm512_setzero_ps();
+    for (int k = 0; k < kCorners; ++k) {
+      const __m512i idx = _mm512_load_si512(s.idx[k]);
+      const __m512 v = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), lanes, idx, table, 4);
+      acc = madd<kFused>(_mm512_load_ps(s.w[k]), v, acc);
+    }
+    _mm512_mask_storeu_ps(out, lanes, acc);
+    return;
+  } else if constexpr (kF == 2) {
+    // A row is 8 bytes: one 64-bit gather fetches 8 points' rows as [point, feature] (16
+    // floats), multiplied by their weights repeated per feature. (Gathers read their indices
+    // as signed 32-bit: make_hashgrid_layout() keeps levels at 2^28 rows or fewer.)
+    const int n_lo = nb >= 8 ? 8 : nb, n_hi = nb > 8 ? nb - 8 : 0;  // points per half
+    const __mmask8 lo = static_cast<__mmask8>((1u << n_lo) - 1);
+    const __mmask8 hi = static_cast<__mmask8>((1u << n_hi) - 1);
+    const __m512i dup_lo = _mm512_set_epi32(7, 7, 6, 6, 5, 5, 4, 4, 3, 3, 2, 2, 1, 1, 0, 0);
+    const __m512i dup_hi =
+        _mm512_set_epi32(15, 15, 14, 14, 13, 13, 12, 12, 11, 11, 10, 10, 9, 9, 8, 8);
+    __m512 acc_lo = _mm512_setzero_ps(), acc_hi = _mm512_setzero_ps();
+    for (int k = 0; k < kCorners; ++k) {
+      const __m512 w = _mm512_load_ps(s.w[k]);
+      const __m256i i_lo = _mm256_load_si256(reinterpret_cast<const __m256i*>(s.idx[k]));
+      const __m256i i_hi = _mm256_load_si256(reinterpret_cast<const __m256i*>(s.idx[k] + 8));
+      const __m512 v_lo = _mm512_castsi512_ps(
+          _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), lo, i_lo, table, 8));
+      const __m512 v_hi = _mm512_castsi512_ps(
+          _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), hi, i_hi, table, 8));
+      acc_lo = madd<kFused>(_mm512_permutexvar_ps(dup_lo, w), v_lo, acc_lo);
+      acc_hi = madd<kFused>(_mm512_permutexvar_ps(dup_hi, w), v_hi, acc_hi);
+    }
+    const __mmask16 out_lo = static_cast<__mmask16>((1u << (2 * n_lo)) - 1);
+    const __mmask16 out_hi = static_cast<__mmask16>((1u << (2 * n_hi)) - 1);
+    _mm512_mask_storeu_ps(out, out_lo, acc_lo);
+    _mm512_mask_storeu_ps(out + 16, out_hi, acc_hi);
+    return;
+  }
   for (int i = 0; i < nb; ++i) {
-    float* o = out + i * out_stride;
+    float* o = out + i * kF;
     if constexpr (kF == 8) {
       __m256 acc = _mm256_setzero_ps();
       for (int k = 0; k < kCorners; ++k)
@@ -173,11 +222,48 @@ NRLAB_AVX512 inline void accumulate_block(const float* table, const Stash& s, in
   }
 }
 
+/// Transposes an 8 x 8 matrix of 64-bit elements held in r[0..7] (row j in r[j]) in place.
+NRLAB_AVX512 inline void transpose8x8_epi64(__m512i r[8]) {
+  __m512i a[8], b[8];
+  for (int j = 0; j < 8; j += 2) {
+    a[j] = _mm512_unpacklo_epi64(r[j], r[j + 1]);      // r_j[0] r_j+1[0] r_j[2] r_j+1[2] ...
+    a[j + 1] = _mm512_unpackhi_epi64(r[j], r[j + 1]);  // r_j[1] r_j+1[1] r_j[3] r_j+1[3] ...
+  }
+  const __m512i lo2 = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
+  const __m512i hi2 = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
+  for (int h = 0; h < 8; h += 4)
+    for (int j = 0; j < 2; ++j) {
+      // b[h + j]: elements j and j + 4 of rows h..h+3; b[h + j + 2]: elements j + 2 and j + 6.
+      b[h + j] = _mm512_permutex2var_epi64(a[h + j], lo2, a[h + j + 2]);
+      b[h + j + 2] = _mm512_permutex2var_epi64(a[h + j], hi2, a[h + j + 2]);
+    }
+  const __m512i lo4 = _mm512_set_epi64(11, 10, 9, 8, 3, 2, 1, 0);
+  const __m512i hi4 = _mm512_set_epi64(15, 14, 13, 12, 7, 6, 5, 4);
+  for (int j = 0; j < 4; ++j) {
+    r[j] = _mm512_permutex2var_epi64(b[j], lo4, b[j + 4]);
+    r[j + 4] = _mm512_permutex2var_epi64(b[j], hi4, b[j + 4]);
+  }
+}
+
 /// Copies the level-major scratch ([L, m, F]) into the output rows ([m, L * F]).
 template <int kF>
 NRLAB_AVX512 inline void scatter_rows(const float* scratch, int n_levels, int64_t m, float* out,
                                       int64_t out_stride) {
-  for (int64_t i = 0; i < m; ++i) {
+  int64_t i = 0;
+  if constexpr (kF == 2) {
+    // Rows of 8 levels x 8 points, one 64-bit element per (level, point): a transpose turns
+    // 8 contiguous loads into 8 contiguous stores.
+    if (n_levels % 8 == 0)
+      for (; i + 8 <= m; i += 8)
+        for (int l0 = 0; l0 < n_levels; l0 += 8) {
+          __m512i r[8];
+          for (int j = 0; j < 8; ++j) r[j] = _mm512_loadu_si512(scratch + ((l0 + j) * m + i) * 2);
+          transpose8x8_epi64(r);
+          for (int j = 0; j < 8; ++j)
+            _mm512_storeu_si512(out + (i + j) * out_stride + l0 * 2, r[j]);
+        }
+  }
+  for (; i < m; ++i) {
     float* o = out + i * out_stride;
     for (int l = 0; l < n_levels; ++l) {
       const float* src = scratch + (l * m + i) * kF;
@@ -214,8 +300,7 @@ NRLAB_AVX512 void forward_chunk(const HashGridSimdArgs& a, const float* xs, int6
       if (b > 0) {
         const int64_t i0 = (b - 1) * kLanes;
         const int nb = static_cast<int>(m - i0 < kLanes ? m - i0 : kLanes);
-        accumulate_block<kD, kF, kFused>(lv.table, stash[(b - 1) & 1], nb, level_out + i0 * kF,
-                                         kF);
+        accumulate_block<kD, kF, kFused>(lv.table, stash[(b - 1) & 1], nb, level_out + i0 * kF);
       }
     }
   }

@@ -448,6 +448,9 @@ HashGridLayout make_hashgrid_layout(int n_dims, int n_features, int n_levels, in
   layout.n_dims = n_dims;
   layout.n_features = n_features;
   layout.interpolation = interpolation;
+  // At most 2^28 rows per level: the AVX-512 forward gathers with signed 32-bit indices.
+  NR_CHECK_MSG(log2_hashmap_size >= 1 && log2_hashmap_size <= 28,
+               "hash grid: log2_hashmap_size {} outside [1, 28]", log2_hashmap_size);
   layout.hashmap_size = 1u << log2_hashmap_size;
   // float32 throughout, as tcnn computes it, so that scales match its grids exactly.
   const float log2_scale = std::log2(per_level_scale);

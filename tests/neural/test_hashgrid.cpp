@@ -316,65 +316,69 @@ int64_t count_bit_differences(const std::vector<float>& a, const std::vector<flo
 TEST(HashGrid, FastForwardIsBitIdenticalToTheGenericLoop) {
   // Every (D, F) with a fast path, both interpolations; small tables so that both dense and
   // hashed levels occur; an odd n (not a multiple of any vector width) over several parallel
-  // chunks; 1 and 2 threads. The fast forward is the AVX-512 kernel on CPUs that have it (and
+  // chunks, so that blocks of 16 points end with 3 or 13 of them (both halves of the F = 2
+  // gathers); 7 levels and 16 (the F = 2 output transpose takes 8 levels at a time); 1 and 2
+  // threads. The fast forward is the AVX-512 kernel on CPUs that have it (and
   // then the portable specialized loops are checked too), else the portable loops.
   const bool simd = hashgrid_simd_forward_active(3, 2);
   if (!simd) std::printf("note: no AVX-512 forward on this CPU; checking the portable loops\n");
   const int saved = num_threads();
   for (int dims : {2, 3})
     for (int features : {1, 2, 4, 8})
-      for (auto interp : {HashGridInterpolation::Linear, HashGridInterpolation::Smoothstep}) {
-        ASSERT_TRUE(hashgrid_has_fast_path(dims, features));
-        Case c{dims, features, 7, dims == 2 ? 10 : 12, 3, 1.9f, interp};
-        SCOPED_TRACE(describe(c));
-        HashGridLayout l =
-            make_hashgrid_layout(c.dims, c.features, c.levels, c.log2_t, c.base, c.b, c.interp);
-        int n_dense = 0;
-        for (const auto& lv : l.levels) n_dense += lv.dense ? 1 : 0;
-        ASSERT_GE(n_dense, 2);
-        ASSERT_LE(n_dense, l.n_levels() - 2);
-        const int64_t n = 4099;
-        const std::vector<float> x = bitwise_test_points(l, n);
-        torch::Tensor t = random_table(l);
-        const float* table = t.data_ptr<float>();
-        const size_t out_size = size_t(n * l.out_dim());
-        auto forward = [&](int threads, bool generic, bool portable) {
-          set_num_threads(threads);
-          hashgrid_force_generic_path(generic);
-          hashgrid_force_portable_path(portable);
-          std::vector<float> y(out_size, -7.f);
-          hashgrid_forward(l, x.data(), n, table, y.data());
-          hashgrid_force_generic_path(false);
-          hashgrid_force_portable_path(false);
-          return y;
-        };
-        const std::vector<float> generic = forward(1, true, false);
-        struct Run {
-          const char* what;
-          std::vector<float> y;
-        };
-        std::vector<Run> runs = {{"fast, 1 thread", forward(1, false, false)},
-                                 {"fast, 2 threads", forward(2, false, false)}};
-        if (simd) runs.push_back({"portable, 1 thread", forward(1, false, true)});
-        for (const Run& r : runs) {
-          int64_t first = -1;
-          const int64_t n_diff = count_bit_differences(r.y, generic, &first);
-          EXPECT_EQ(n_diff, 0) << r.what << ": first at point " << first / l.out_dim()
-                               << ", feature " << first % l.out_dim() << ": "
-                               << r.y[size_t(std::max<int64_t>(first, 0))] << " vs "
-                               << generic[size_t(std::max<int64_t>(first, 0))];
+      for (auto interp : {HashGridInterpolation::Linear, HashGridInterpolation::Smoothstep})
+        for (int levels : {7, 16}) {
+          ASSERT_TRUE(hashgrid_has_fast_path(dims, features));
+          Case c{dims, features, levels, dims == 2 ? 10 : 12, 3, levels == 7 ? 1.9f : 1.3f, interp};
+          SCOPED_TRACE(describe(c));
+          HashGridLayout l =
+              make_hashgrid_layout(c.dims, c.features, c.levels, c.log2_t, c.base, c.b, c.interp);
+          int n_dense = 0;
+          for (const auto& lv : l.levels) n_dense += lv.dense ? 1 : 0;
+          ASSERT_GE(n_dense, 2);
+          ASSERT_LE(n_dense, l.n_levels() - 2);
+          const int64_t n = levels == 7 ? 4099 : 4109;
+          const std::vector<float> x = bitwise_test_points(l, n);
+          torch::Tensor t = random_table(l);
+          const float* table = t.data_ptr<float>();
+          const size_t out_size = size_t(n * l.out_dim());
+          auto forward = [&](int threads, bool generic, bool portable) {
+            set_num_threads(threads);
+            hashgrid_force_generic_path(generic);
+            hashgrid_force_portable_path(portable);
+            std::vector<float> y(out_size, -7.f);
+            hashgrid_forward(l, x.data(), n, table, y.data());
+            hashgrid_force_generic_path(false);
+            hashgrid_force_portable_path(false);
+            return y;
+          };
+          const std::vector<float> generic = forward(1, true, false);
+          struct Run {
+            const char* what;
+            std::vector<float> y;
+          };
+          std::vector<Run> runs = {{"fast, 1 thread", forward(1, false, false)},
+                                   {"fast, 2 threads", forward(2, false, false)}};
+          if (simd) runs.push_back({"portable, 1 thread", forward(1, false, true)});
+          for (const Run& r : runs) {
+            int64_t first = -1;
+            const int64_t n_diff = count_bit_differences(r.y, generic, &first);
+            EXPECT_EQ(n_diff, 0) << r.what << ": first at point " << first / l.out_dim()
+                                 << ", feature " << first % l.out_dim() << ": "
+                                 << r.y[size_t(std::max<int64_t>(first, 0))] << " vs "
+                                 << generic[size_t(std::max<int64_t>(first, 0))];
+          }
+          // The NaN rows really are NaN, the others finite (so the NaN rule above hides nothing).
+          int64_t n_nan_rows = 0;
+          for (int64_t i = 0; i < n; ++i) {
+            bool row_nan = false;
+            for (int d = 0; d < dims; ++d)
+              row_nan = row_nan || !std::isfinite(x[size_t(i * dims + d)]);
+            for (int j = 0; j < l.out_dim(); ++j)
+              ASSERT_EQ(std::isnan(generic[size_t(i * l.out_dim() + j)]), row_nan) << "point " << i;
+            n_nan_rows += row_nan;
+          }
+          EXPECT_GE(n_nan_rows, 4);
         }
-        // The NaN rows really are NaN, the others finite (so the NaN rule above hides nothing).
-        int64_t n_nan_rows = 0;
-        for (int64_t i = 0; i < n; ++i) {
-          bool row_nan = false;
-          for (int d = 0; d < dims; ++d) row_nan = row_nan || !std::isfinite(x[size_t(i * dims + d)]);
-          for (int j = 0; j < l.out_dim(); ++j)
-            ASSERT_EQ(std::isnan(generic[size_t(i * l.out_dim() + j)]), row_nan) << "point " << i;
-          n_nan_rows += row_nan;
-        }
-        EXPECT_GE(n_nan_rows, 4);
-      }
   set_num_threads(saved);
 }
 

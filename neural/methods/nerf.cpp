@@ -329,6 +329,79 @@ class Nerf final : public Method {
     return keep;
   }
 
+  /// A density round of render_rays() as color_round() reads it.
+  struct RoundSamples {
+    const std::vector<int64_t>& active;      ///< the rays of the round
+    const std::vector<int64_t>& from;        ///< active ray a evaluated its samples from from[a]
+    const std::vector<int64_t>& row;         ///< ... in the round's rows row[a], row[a] + 1, ...
+    const std::vector<int64_t>& live_count;  ///< per ray: samples in front of its termination
+    const std::vector<int64_t>& rays;        ///< per ray: first sample, count
+    const std::vector<torch::Tensor>&
+        geometry;  ///< the rows' geometry features, block_rows per tensor
+    int64_t block_rows;
+  };
+
+  /// Evaluation: the colours of a round's live samples (those in front of their ray's
+  /// termination) into rgb_all ([samples, 3]). The colour network's input rows, [geometry |
+  /// direction features], are written in one pass from the round's geometry blocks and the
+  /// rays' direction features, in groups of at most block_rows samples.
+  void color_round(const RoundSamples& r, const torch::Tensor& ray_directions,
+                   torch::Tensor& rgb_all) {
+    constexpr int64_t kGeometry = NerfModel::kGeometryFeatures;
+    const int64_t n_dir = ray_directions.size(1), width = kGeometry + n_dir;
+    const auto n_active = static_cast<int64_t>(r.active.size());
+    std::vector<int64_t> live(static_cast<size_t>(n_active));
+    for (int64_t a = 0; a < n_active; ++a) {
+      const auto q = static_cast<size_t>(r.active[static_cast<size_t>(a)]);
+      live[static_cast<size_t>(a)] =
+          std::max<int64_t>(0, r.live_count[q] - r.from[static_cast<size_t>(a)]);
+    }
+    std::vector<const float*> blocks;
+    for (const auto& g : r.geometry) blocks.push_back(g.data_ptr<float>());
+    const float* dir_features = ray_directions.data_ptr<float>();
+    float* rgb_out = rgb_all.data_ptr<float>();
+    const torch::Tensor like = torch::empty({0});
+    std::vector<int64_t> offset(static_cast<size_t>(n_active) + 1);
+    for (int64_t a0 = 0; a0 < n_active;) {
+      // The group: rays [a0, a1) with at most block_rows live samples (at least one ray).
+      int64_t a1 = a0, total = 0;
+      while (a1 < n_active && (a1 == a0 || total + live[static_cast<size_t>(a1)] <= r.block_rows)) {
+        offset[static_cast<size_t>(a1)] = total;
+        total += live[static_cast<size_t>(a1++)];
+      }
+      if (total > 0) {
+        torch::Tensor input = empty_large({total, width}, like);
+        float* in = input.data_ptr<float>();
+        parallel_for(a1 - a0, 64, [&](int64_t begin, int64_t end, int) {
+          for (int64_t a = a0 + begin; a < a0 + end; ++a) {
+            const auto q = static_cast<size_t>(r.active[static_cast<size_t>(a)]);
+            for (int64_t j = 0; j < live[static_cast<size_t>(a)]; ++j) {
+              const int64_t p = r.row[static_cast<size_t>(a)] + j;
+              float* row = in + (offset[static_cast<size_t>(a)] + j) * width;
+              std::memcpy(
+                  row,
+                  blocks[static_cast<size_t>(p / r.block_rows)] + (p % r.block_rows) * kGeometry,
+                  kGeometry * sizeof(float));
+              std::memcpy(row + kGeometry, dir_features + static_cast<int64_t>(q) * n_dir,
+                          static_cast<size_t>(n_dir) * sizeof(float));
+            }
+          }
+        });
+        const torch::Tensor rgb = m_model->color_from(input).contiguous();
+        const float* c = rgb.data_ptr<float>();
+        parallel_for(a1 - a0, 64, [&](int64_t begin, int64_t end, int) {
+          for (int64_t a = a0 + begin; a < a0 + end; ++a) {
+            const auto q = static_cast<size_t>(r.active[static_cast<size_t>(a)]);
+            const int64_t first = r.rays[2 * q] + r.from[static_cast<size_t>(a)];
+            std::memcpy(rgb_out + 3 * first, c + 3 * offset[static_cast<size_t>(a)],
+                        static_cast<size_t>(3 * live[static_cast<size_t>(a)]) * sizeof(float));
+          }
+        });
+      }
+      a0 = a1;
+    }
+  }
+
   /// Marches, evaluates the fields and composites: [R, 3] colours.
   ///
   /// Work goes only where it counts. The density is first evaluated without gradients, front to
@@ -359,18 +432,21 @@ class Nerf final : public Method {
     // Every marched sample of the kept rays: box coordinates, directions, t, dt.
     // (Per-step buffers of up to ~100 MB come from the huge-page block cache: fresh pages cost
     // their faults on every chunk.)
+    // (Evaluation needs no per-sample directions: a ray's direction features are computed
+    // once, below.)
     const torch::Tensor like = torch::empty({0});
-    torch::Tensor x = empty_large({n, 3}, like), d = empty_large({n, 3}, like), t = empty_large({n}, like),
+    torch::Tensor x = empty_large({n, 3}, like), d, t = empty_large({n}, like),
                   dt = empty_large({n}, like);
+    if (training) d = empty_large({n, 3}, like);
     float* xp = x.data_ptr<float>();
-    float* dp = d.data_ptr<float>();
+    float* dp = training ? d.data_ptr<float>() : nullptr;
     const Vec3f lo = m_box.min, extent = m_box.diagonal();
     parallel_for(n, 1 << 14, [&](int64_t begin, int64_t end, int) {
       for (int64_t i = begin; i < end; ++i) {
         const int32_t r = s.ray_index[static_cast<size_t>(i)];
         for (int a = 0; a < 3; ++a) {
           xp[3 * i + a] = (s.positions[static_cast<size_t>(3 * i + a)] - lo[a]) / extent[a];
-          dp[3 * i + a] = dirs[static_cast<size_t>(3 * r + a)];
+          if (dp) dp[3 * i + a] = dirs[static_cast<size_t>(3 * r + a)];
         }
       }
     });
@@ -386,8 +462,16 @@ class Nerf final : public Method {
     // In training the position encodings are kept: the live samples' gradient pass reuses them.
     // When evaluating, each round's live samples get their colour right away, from the round's
     // geometry features (never stored for all samples).
-    torch::Tensor sigma_all = empty_large({n}, like).zero_(), rgb_all, encoded_all;
-    if (!training) rgb_all = empty_large({n, 3}, like);
+    torch::Tensor sigma_all = empty_large({n}, like).zero_(), rgb_all, encoded_all, ray_directions;
+    if (!training) {
+      rgb_all = empty_large({n, 3}, like);
+      // The direction features of each ray (its samples share them): [R, direction_dims()].
+      torch::NoGradGuard no_grad;
+      ray_directions = m_model
+                           ->encode_direction(torch::from_blob(const_cast<float*>(dirs.data()),
+                                                               {n_rays, 3}, torch::kFloat32))
+                           .contiguous();
+    }
     std::vector<int64_t> live_counts(static_cast<size_t>(n_rays), 0), evaluated(static_cast<size_t>(n_rays), 0);
     std::vector<double> transmittance(static_cast<size_t>(n_rays), 1.0);
     std::vector<int64_t> active;
@@ -400,18 +484,19 @@ class Nerf final : public Method {
       const float* dtp = s.dt.data();
       const double min_t = co.min_transmittance;
       for (int64_t round = 0, round_samples = 16; !active.empty(); round_samples *= 1 + (round++ % 2)) {
-        std::vector<int64_t> idx, round_from(active.size());
+        // Active ray a evaluates its samples [round_from[a], to), rows round_row[a].. of the round.
+        std::vector<int64_t> idx, round_from(active.size()), round_row(active.size());
         for (size_t a = 0; a < active.size(); ++a) {
           const size_t q = static_cast<size_t>(active[a]);
           const int64_t first = s.rays[2 * q], to = std::min(counts[q], evaluated[q] + round_samples);
           round_from[a] = evaluated[q];
+          round_row[a] = static_cast<int64_t>(idx.size());
           for (int64_t j = evaluated[q]; j < to; ++j) idx.push_back(first + j);
           evaluated[q] = to;
         }
         n_evaluated += static_cast<int64_t>(idx.size());
         const torch::Tensor index = torch::from_blob(idx.data(), {static_cast<int64_t>(idx.size())}, torch::kInt64);
-        torch::Tensor geometry_round;
-        if (!training) geometry_round = empty_large({index.size(0), NerfModel::kGeometryFeatures}, like);
+        std::vector<torch::Tensor> geometry_blocks;  // evaluation: each block's geometry features
         for (int64_t b = 0; b < index.size(0); b += kBlock) {
           const torch::Tensor block = index.narrow(0, b, std::min(kBlock, index.size(0) - b));
           torch::Tensor encoded = m_model->encode_position(gather_rows(x, block)).contiguous();
@@ -421,7 +506,7 @@ class Nerf final : public Method {
           }
           auto [sigma, geometry] = m_model->density_from(encoded);
           scatter_rows(sigma_all, block, sigma.contiguous());
-          if (!training) geometry_round.narrow(0, b, block.size(0)).copy_(geometry);
+          if (!training) geometry_blocks.push_back(geometry.contiguous());
         }
         clock.lap(phase.density);
         // composite()'s loop: sample k counts while the transmittance in front of it is >= min_t.
@@ -444,70 +529,64 @@ class Nerf final : public Method {
           if (more[a]) next.push_back(active[a]);
         clock.lap(phase.termination);
         if (!training) {
-          // This round's samples in front of their ray's termination: [from, live count).
-          std::vector<int64_t> rows, samples;
-          for (size_t a = 0, p = 0; a < active.size(); ++a) {
-            const size_t q = static_cast<size_t>(active[a]);
-            const int64_t first = s.rays[2 * q];
-            for (int64_t j = round_from[a]; j < evaluated[q]; ++j, ++p)
-              if (j < live_counts[q]) {
-                rows.push_back(static_cast<int64_t>(p));
-                samples.push_back(first + j);
-              }
-          }
-          const auto m = static_cast<int64_t>(rows.size());
-          const torch::Tensor row_index = torch::from_blob(rows.data(), {m}, torch::kInt64);
-          const torch::Tensor sample_index = torch::from_blob(samples.data(), {m}, torch::kInt64);
-          for (int64_t b = 0; b < m; b += kBlock) {
-            const int64_t c = std::min(kBlock, m - b);
-            const torch::Tensor at = sample_index.narrow(0, b, c);
-            const torch::Tensor rgb = m_model->color(gather_rows(geometry_round, row_index.narrow(0, b, c)), gather_rows(d, at));
-            scatter_rows(rgb_all, at, rgb.contiguous());
-          }
+          RoundSamples round{active, round_from,      round_row, live_counts,
+                             s.rays, geometry_blocks, kBlock};
+          color_round(round, ray_directions, rgb_all);
           clock.lap(phase.fields);
         }
         active.swap(next);
       }
     }
 
-    // 3. The live samples: the front `used` samples of each ray, within the budget.
+    // 3. The live samples: the front `used` samples of each ray, within the budget. Training
+    // packs them (its gradient pass evaluates only those); evaluation composites them where
+    // they are, since step 1 left their densities and colours in sigma_all and rgb_all.
     if (sample_budget > 0) n_rays = leading_rays_within(live_counts, sample_budget);
     int64_t n_live = 0, n_marched = 0;
     for (int64_t r = 0; r < n_rays; ++r) {
       n_live += live_counts[static_cast<size_t>(r)];
       n_marched += counts[static_cast<size_t>(r)];
     }
-    torch::Tensor index = torch::empty({n_live}, torch::kInt64), live_rays = torch::empty({n_rays, 2}, torch::kInt64);
-    int64_t* ip = index.data_ptr<int64_t>();
+    if (stats) *stats = {n_rays, n_marched, n_live, n_evaluated};
+    const torch::Tensor background =
+        background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
+    torch::Tensor live_rays = torch::empty({n_rays, 2}, torch::kInt64);
     int64_t* lr = live_rays.data_ptr<int64_t>();
+    if (!training) {
+      for (int64_t r = 0; r < n_rays; ++r) {
+        lr[2 * r] = s.rays[static_cast<size_t>(2 * r)];
+        lr[2 * r + 1] = live_counts[static_cast<size_t>(r)];
+      }
+      clock.lap(phase.gather);
+      CompositeResult r = composite(sigma_all, rgb_all, t, dt, live_rays, background, co);
+      clock.lap(phase.composite);
+      if (result) *result = r;
+      return r.color;
+    }
+    torch::Tensor index = torch::empty({n_live}, torch::kInt64);
+    int64_t* ip = index.data_ptr<int64_t>();
     for (int64_t r = 0, k = 0; r < n_rays; ++r) {
       const int64_t first = s.rays[static_cast<size_t>(2 * r)], count = live_counts[static_cast<size_t>(r)];
       lr[2 * r] = k;
       lr[2 * r + 1] = count;
       for (int64_t j = 0; j < count; ++j) ip[k++] = first + j;
     }
-    if (stats) *stats = {n_rays, n_marched, n_live, n_evaluated};
-    const torch::Tensor background = background_in.dim() == 2 ? background_in.narrow(0, 0, n_rays) : background_in;
     const torch::Tensor t_live = gather_rows(t, index), dt_live = gather_rows(dt, index);
     clock.lap(phase.gather);
 
-    // 4. The fields at the live samples: with gradients in training, from step 1 otherwise.
+    // 4. The fields at the live samples, with gradients (training only from here on).
     torch::Tensor sigma, rgb;
     if (n_live == 0) {
       // No sample anywhere: every ray shows its background. Keep the graph connected so the
       // loss still has a (zero) gradient for every parameter.
       torch::Tensor zero = torch::zeros({});
-      if (training)
-        for (const auto& p : m_model->parameters()) zero = zero + p.sum() * 0;
+      for (const auto& p : m_model->parameters()) zero = zero + p.sum() * 0;
       sigma = torch::zeros({0}) + zero;
       rgb = torch::zeros({0, 3}) + zero;
-    } else if (training) {
+    } else {
       auto [density, geometry] = m_model->density_known(gather_rows(x, index), gather_rows(encoded_all, index));
       sigma = density;
       rgb = m_model->color(geometry, gather_rows(d, index));
-    } else {
-      sigma = gather_rows(sigma_all, index);
-      rgb = gather_rows(rgb_all, index);
     }
     clock.lap(phase.fields);
     CompositeResult r = composite(sigma, rgb, t_live, dt_live, live_rays, background, co);

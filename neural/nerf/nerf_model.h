@@ -50,10 +50,16 @@ class NerfModel : public torch::nn::Module {
   /// geometry: [N, kGeometryFeatures]; dirs: [N, 3] unit world-space view directions ->
   /// [N, 3] colours in (0, 1).
   torch::Tensor color(const torch::Tensor& geometry, const torch::Tensor& dirs) {
-    // The direction encoding takes unit directions as they are (spherical harmonics are the
-    // basis on the unit sphere; tcnn's [0, 1] remap is not ours).
-    torch::Tensor d = m_direction->forward(dirs);
-    return torch::sigmoid(m_color->forward(torch::cat({geometry, d}, 1)));
+    return color_from(torch::cat({geometry, encode_direction(dirs)}, 1));
+  }
+  /// The direction encoding of unit directions, [N, 3] -> [N, direction_dims()]. It takes them
+  /// as they are (spherical harmonics are the basis on the unit sphere; tcnn's [0, 1] remap
+  /// is not ours).
+  torch::Tensor encode_direction(const torch::Tensor& dirs) { return m_direction->forward(dirs); }
+  int64_t direction_dims() const { return m_direction->out_dim(); }
+  /// color() from the colour network's input: rows [geometry | encode_direction(dirs)].
+  torch::Tensor color_from(const torch::Tensor& input) {
+    return torch::sigmoid(m_color->forward(input));
   }
   Encoding& position_encoding() { return *m_position; }
   std::string to_string() const {

@@ -422,7 +422,8 @@ class Nerf final : public Method {
     const NerfPhases& phase = NerfPhases::get(training);
     PhaseClock clock;
     int64_t n_rays = static_cast<int64_t>(origins.size() / 3);
-    MarchedSamples s = m_grid->march(origins.data(), dirs.data(), n_rays, m_march);
+    m_grid->march(origins.data(), dirs.data(), n_rays, m_march, m_samples);
+    const MarchedSamples& s = m_samples;
     std::vector<int64_t> counts(static_cast<size_t>(n_rays));
     for (int64_t r = 0; r < n_rays; ++r) counts[static_cast<size_t>(r)] = s.rays[static_cast<size_t>(2 * r + 1)];
     if (sample_budget > 0) n_rays = leading_rays_within(counts, 4 * sample_budget);
@@ -452,7 +453,6 @@ class Nerf final : public Method {
     });
     std::memcpy(t.data_ptr<float>(), s.t.data(), static_cast<size_t>(n) * sizeof(float));
     std::memcpy(dt.data_ptr<float>(), s.dt.data(), static_cast<size_t>(n) * sizeof(float));
-    torch::Tensor rays = torch::from_blob(s.rays.data(), {n_rays, 2}, torch::kInt64).clone();
     clock.lap(phase.samples);
 
     // 1. Densities (and, when evaluating, the live samples' colours) without gradients, front to
@@ -605,6 +605,7 @@ class Nerf final : public Method {
   std::shared_ptr<NerfModel> m_model;
   std::shared_ptr<Loss> m_loss;
   std::unique_ptr<OccupancyGrid> m_grid;
+  MarchedSamples m_samples;  ///< render_rays()'s marched samples (buffers reused call to call)
   MarchOptions m_march;
   CompositeOptions m_composite;
   int m_update_every = 16;

@@ -213,51 +213,88 @@ void OccupancyGrid::rebuild_bitfield() {
 
 MarchedSamples OccupancyGrid::march(const float* origins, const float* directions, int64_t n,
                                     const MarchOptions& mo) const {
-  NR_CHECK_MSG(mo.steps_per_diagonal > 0 && mo.max_samples_per_ray > 0,
-               "march: steps_per_diagonal and max_samples_per_ray must be positive");
-  // Chunks of rays marched in parallel, then joined in ray order: the same samples as one
-  // serial march, for any thread count.
-  constexpr int64_t kRaysPerChunk = 256;
-  const int64_t n_chunks = (n + kRaysPerChunk - 1) / kRaysPerChunk;
-  std::vector<MarchedSamples> parts(static_cast<size_t>(n_chunks));
-  parallel_for(n_chunks, 1, [&](int64_t begin, int64_t end, int) {
-    for (int64_t c = begin; c < end; ++c)
-      march_rays(origins, directions, c * kRaysPerChunk, std::min(n, (c + 1) * kRaysPerChunk), mo,
-                 parts[static_cast<size_t>(c)]);
-  });
   MarchedSamples out;
-  out.rays.resize(static_cast<size_t>(2 * n));
-  int64_t total = 0;
-  for (const MarchedSamples& p : parts) total += p.size();
-  out.positions.reserve(static_cast<size_t>(3 * total));
-  out.t.reserve(static_cast<size_t>(total));
-  out.dt.reserve(static_cast<size_t>(total));
-  out.ray_index.reserve(static_cast<size_t>(total));
-  for (int64_t c = 0; c < n_chunks; ++c) {
-    const MarchedSamples& p = parts[static_cast<size_t>(c)];
-    const int64_t offset = out.size(), first_ray = c * kRaysPerChunk;
-    for (size_t i = 0; i < p.rays.size() / 2; ++i) {
-      out.rays[static_cast<size_t>(2 * first_ray) + 2 * i] = p.rays[2 * i] + offset;
-      out.rays[static_cast<size_t>(2 * first_ray) + 2 * i + 1] = p.rays[2 * i + 1];
-    }
-    out.positions.insert(out.positions.end(), p.positions.begin(), p.positions.end());
-    out.t.insert(out.t.end(), p.t.begin(), p.t.end());
-    out.dt.insert(out.dt.end(), p.dt.begin(), p.dt.end());
-    out.ray_index.insert(out.ray_index.end(), p.ray_index.begin(), p.ray_index.end());
-  }
+  march(origins, directions, n, mo, out);
   return out;
 }
 
+void OccupancyGrid::march(const float* origins, const float* directions, int64_t n,
+                          const MarchOptions& mo, MarchedSamples& out) const {
+  NR_CHECK_MSG(mo.steps_per_diagonal > 0 && mo.max_samples_per_ray > 0,
+               "march: steps_per_diagonal and max_samples_per_ray must be positive");
+  // Chunks of rays marched in parallel, each appended to its thread's scratch, then copied in
+  // ray order into `out`: the same samples as one serial march, for any thread count.
+  constexpr int64_t kRaysPerChunk = 256;
+  const int64_t n_chunks = (n + kRaysPerChunk - 1) / kRaysPerChunk;
+  std::unique_lock<std::mutex> lock(m_march_scratch.mutex, std::try_to_lock);
+  std::vector<MarchScratch> own;
+  std::vector<MarchScratch>& scratch = lock.owns_lock() ? m_march_scratch.threads : own;
+  if (scratch.size() < static_cast<size_t>(num_threads()))
+    scratch.resize(static_cast<size_t>(num_threads()));
+  for (MarchScratch& s : scratch) {
+    s.positions.clear();
+    s.t.clear();
+    s.ray_index.clear();
+  }
+  struct Part {
+    int thread = 0;
+    int64_t offset = 0, count = 0;  ///< the chunk's samples in its thread's scratch
+  };
+  std::vector<Part> parts(static_cast<size_t>(n_chunks));
+  out.rays.resize(static_cast<size_t>(2 * n));
+  parallel_for(n_chunks, 1, [&](int64_t begin, int64_t end, int thread) {
+    MarchScratch& s = scratch[static_cast<size_t>(thread)];
+    for (int64_t c = begin; c < end; ++c) {
+      Part& p = parts[static_cast<size_t>(c)];
+      p.thread = thread;
+      p.offset = static_cast<int64_t>(s.t.size());
+      const int64_t first_ray = c * kRaysPerChunk;
+      march_rays(origins, directions, first_ray, std::min(n, first_ray + kRaysPerChunk), mo, s,
+                 out.rays.data() + 2 * first_ray);
+      p.count = static_cast<int64_t>(s.t.size()) - p.offset;
+    }
+  });
+  std::vector<int64_t> start(static_cast<size_t>(n_chunks) + 1, 0);
+  for (int64_t c = 0; c < n_chunks; ++c)
+    start[static_cast<size_t>(c) + 1] =
+        start[static_cast<size_t>(c)] + parts[static_cast<size_t>(c)].count;
+  const auto total = static_cast<size_t>(start.back());
+  out.positions.resize(3 * total);
+  out.t.resize(total);
+  out.dt.resize(total);
+  out.ray_index.resize(total);
+  const float step = length(m_options.box.diagonal()) / static_cast<float>(mo.steps_per_diagonal);
+  parallel_for(n_chunks, 4, [&](int64_t begin, int64_t end, int) {
+    for (int64_t c = begin; c < end; ++c) {
+      const Part& p = parts[static_cast<size_t>(c)];
+      const MarchScratch& s = scratch[static_cast<size_t>(p.thread)];
+      const auto from = static_cast<size_t>(p.offset),
+                 to = static_cast<size_t>(start[static_cast<size_t>(c)]);
+      const auto count = static_cast<size_t>(p.count);
+      std::copy_n(s.positions.begin() + static_cast<std::ptrdiff_t>(3 * from), 3 * count,
+                  out.positions.begin() + static_cast<std::ptrdiff_t>(3 * to));
+      std::copy_n(s.t.begin() + static_cast<std::ptrdiff_t>(from), count,
+                  out.t.begin() + static_cast<std::ptrdiff_t>(to));
+      std::fill_n(out.dt.begin() + static_cast<std::ptrdiff_t>(to), count, step);
+      std::copy_n(s.ray_index.begin() + static_cast<std::ptrdiff_t>(from), count,
+                  out.ray_index.begin() + static_cast<std::ptrdiff_t>(to));
+      const int64_t shift = start[static_cast<size_t>(c)] - p.offset;
+      for (int64_t r = c * kRaysPerChunk; r < std::min(n, (c + 1) * kRaysPerChunk); ++r)
+        out.rays[static_cast<size_t>(2 * r)] += shift;
+    }
+  });
+}
+
 void OccupancyGrid::march_rays(const float* origins, const float* directions, int64_t begin,
-                               int64_t end, const MarchOptions& mo, MarchedSamples& out) const {
-  out.rays.resize(static_cast<size_t>(2 * (end - begin)));
+                               int64_t end, const MarchOptions& mo, MarchScratch& out,
+                               int64_t* rays) const {
   const Bounds3f& box = m_options.box;
   const float step = length(box.diagonal()) / static_cast<float>(mo.steps_per_diagonal);
   const int res = static_cast<int>(m_res);
   for (int64_t r = begin; r < end; ++r) {
     const Vec3f o(origins[3 * r], origins[3 * r + 1], origins[3 * r + 2]);
     const Vec3f d(directions[3 * r], directions[3 * r + 1], directions[3 * r + 2]);
-    out.rays[static_cast<size_t>(2 * (r - begin))] = out.size();
+    rays[2 * (r - begin)] = static_cast<int64_t>(out.t.size());
     int64_t count = 0;
     float t0 = 0, t1 = 0;
     if (length(d) > 0 && box.intersect(o, d, std::max(0.f, mo.near), kInfinity, &t0, &t1)) {
@@ -273,9 +310,10 @@ void OccupancyGrid::march_rays(const float* origins, const float* directions, in
         const int cy = std::clamp(static_cast<int>(std::floor(u.y)), 0, res - 1);
         const int cz = std::clamp(static_cast<int>(std::floor(u.z)), 0, res - 1);
         if (occupied(cx, cy, cz)) {
-          out.positions.insert(out.positions.end(), {p.x, p.y, p.z});
+          out.positions.push_back(p.x);
+          out.positions.push_back(p.y);
+          out.positions.push_back(p.z);
           out.t.push_back(t);
-          out.dt.push_back(step);
           out.ray_index.push_back(static_cast<int32_t>(r));
           ++count;
           t = t0 + (static_cast<float>(++k) + 0.5f) * step;
@@ -300,7 +338,7 @@ void OccupancyGrid::march_rays(const float* origins, const float* directions, in
         t = t0 + (static_cast<float>(k) + 0.5f) * step;
       }
     }
-    out.rays[static_cast<size_t>(2 * (r - begin) + 1)] = count;
+    rays[2 * (r - begin) + 1] = count;
   }
 }
 

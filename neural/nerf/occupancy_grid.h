@@ -13,8 +13,10 @@
 
 #include <cstdint>
 #include <functional>
+#include <mutex>
 #include <vector>
 
+#include "core/base/default_init_allocator.h"
 #include "core/math/bounds.h"
 #include "core/math/vector.h"
 #include "core/sampling/pcg32.h"
@@ -45,10 +47,10 @@ struct MarchOptions {
 
 /// Packed samples of a batch of rays.
 struct MarchedSamples {
-  std::vector<float> positions;     ///< [N, 3]
-  std::vector<float> t, dt;         ///< [N] sample positions along the ray and segment lengths
+  UninitVector<float> positions;    ///< [N, 3]
+  UninitVector<float> t, dt;        ///< [N] sample positions along the ray and segment lengths
   std::vector<int64_t> rays;        ///< [R, 2]: first sample, count
-  std::vector<int32_t> ray_index;   ///< [N]: the ray of each sample
+  UninitVector<int32_t> ray_index;  ///< [N]: the ray of each sample
   int64_t size() const { return static_cast<int64_t>(t.size()); }
 };
 
@@ -76,11 +78,30 @@ class OccupancyGrid {
   /// parallel chunks of rays (the same samples for any thread count).
   MarchedSamples march(const float* origins, const float* directions, int64_t n,
                        const MarchOptions& options = {}) const;
+  /// march() into `out`, whose buffers are reused (a caller marching every step keeps one:
+  /// fresh pages cost a page fault each, about 17 us per 4 KiB on the development VMs).
+  void march(const float* origins, const float* directions, int64_t n, const MarchOptions& options,
+             MarchedSamples& out) const;
 
  private:
-  /// Rays [begin, end) into `out` (its `rays` rows are relative to `out`, ray_index absolute).
+  /// One thread's samples of the chunks it marched (kept between calls, like `out` above).
+  struct MarchScratch {
+    std::vector<float> positions, t;
+    std::vector<int32_t> ray_index;
+  };
+  /// The scratch of one march() at a time (a concurrent call allocates its own); copying a
+  /// grid does not copy it.
+  struct MarchScratchCache {
+    MarchScratchCache() = default;
+    MarchScratchCache(const MarchScratchCache&) {}
+    MarchScratchCache& operator=(const MarchScratchCache&) { return *this; }
+    std::mutex mutex;
+    std::vector<MarchScratch> threads;
+  };
+  /// Rays [begin, end) appended to `out`; rays[2 r] (first sample, relative to `out`) and
+  /// rays[2 r + 1] (count) for each of them.
   void march_rays(const float* origins, const float* directions, int64_t begin, int64_t end,
-                  const MarchOptions& options, MarchedSamples& out) const;
+                  const MarchOptions& options, MarchScratch& out, int64_t* rays) const;
   size_t index(int x, int y, int z) const {
     return (static_cast<size_t>(z) * m_res + static_cast<size_t>(y)) * m_res + static_cast<size_t>(x);
   }
@@ -96,6 +117,7 @@ class OccupancyGrid {
   std::vector<float> m_density;
   std::vector<uint64_t> m_bits;  ///< the bitfield: one bit per cell, cell index order
   int m_updates = 0;
+  mutable MarchScratchCache m_march_scratch;
 };
 
 }  // namespace nrlab::neural

@@ -2,6 +2,7 @@
 // through is ever culled, empty space is (most of the box), marched samples lie in occupied
 // cells in front-to-back order and never skip the surface, rays that miss the box get none,
 // and a NaN density never marks a cell.
+#include <algorithm>
 #include <cmath>
 
 #include "core/base/error.h"
@@ -181,6 +182,30 @@ TEST(OccupancyGrid, ParallelMarchingGivesTheSamplesOfOneRayAtATime) {
     EXPECT_GT(nonempty, n / 4);
   }
   set_num_threads(saved);
+}
+
+TEST(OccupancyGrid, MarchingIntoAReusedBufferGivesTheSameSamples) {
+  // march(..., out) reuses out's buffers and the grid's per-thread scratch: a large batch, then
+  // a smaller one, then the large one again, each equal to a fresh march() of the same rays.
+  const OccupancyGrid grid = sphere_grid(3);
+  std::vector<float> o, d;
+  random_rays(1500, 11, o, d);
+  MarchOptions mo;
+  mo.steps_per_diagonal = 256;
+  MarchedSamples reused;
+  for (int n : {1500, 300, 1500}) {
+    SCOPED_TRACE(n);
+    grid.march(o.data(), d.data(), n, mo, reused);
+    const MarchedSamples fresh = grid.march(o.data(), d.data(), n, mo);
+    ASSERT_GT(fresh.size(), 0);
+    EXPECT_EQ(reused.rays, fresh.rays);
+    EXPECT_TRUE(std::equal(reused.t.begin(), reused.t.end(), fresh.t.begin(), fresh.t.end()));
+    EXPECT_TRUE(std::equal(reused.dt.begin(), reused.dt.end(), fresh.dt.begin(), fresh.dt.end()));
+    EXPECT_TRUE(std::equal(reused.positions.begin(), reused.positions.end(),
+                           fresh.positions.begin(), fresh.positions.end()));
+    EXPECT_TRUE(std::equal(reused.ray_index.begin(), reused.ray_index.end(),
+                           fresh.ray_index.begin(), fresh.ray_index.end()));
+  }
 }
 
 TEST(OccupancyGrid, BeforeAnyUpdateEveryStepIsSampledAndNaNNeverOccupies) {

@@ -75,6 +75,32 @@ foreach(src IN LISTS NRLAB_TEST_SOURCES)
     PROPERTIES LABELS "${labels}")
 endforeach()
 
+# The fused MLP's AVX2 and SSE forms and its float32 emulation of bf16 products: the library is
+# built for this machine's CPU (-march=native), so they would never run in a test. Each test
+# executable compiles neural/network/fused_mlp_kernels.cpp again for one ISA (a later -march
+# replaces -march=native whole) and checks it against tests/neural/isa/isa_fused_mlp.cpp's
+# float64 reference; on a CPU without AVX2 the x86-64-v3 one skips.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  foreach(isa "x86-64-v3|avx2" "x86-64|sse")
+    string(REPLACE "|" ";" parts "${isa}")
+    list(GET parts 0 march)
+    list(GET parts 1 simd)
+    set(kernels ${CMAKE_CURRENT_BINARY_DIR}/isa_fused_mlp_kernels_${simd}.cpp)
+    file(CONFIGURE OUTPUT ${kernels} CONTENT "#include \"neural/network/fused_mlp_kernels.cpp\"\n")
+    set_source_files_properties(${kernels} PROPERTIES COMPILE_OPTIONS "-march=${march};-ffp-contract=fast")
+    set(target neural_isa_fused_mlp_${simd})
+    add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/neural/isa/isa_fused_mlp.cpp ${kernels})
+    set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    target_include_directories(${target} PRIVATE ${CMAKE_SOURCE_DIR})
+    target_compile_definitions(${target} PRIVATE NRLAB_EXPECTED_SIMD="${simd}")
+    target_link_libraries(${target} PRIVATE nrlab_core GTest::gtest_main nrlab_warnings)
+    gtest_discover_tests(${target} TEST_PREFIX "${simd}."
+      DISCOVERY_MODE PRE_TEST
+      WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+      PROPERTIES LABELS unit)
+  endforeach()
+endif()
+
 # The report's figure script checks itself: every figure kind, error bands, log axes, the Pareto
 # front against hand-computed fronts, and bad specs (exit code 2, nothing written). Debian's
 # interpreter has python3-matplotlib; another python3 earlier on PATH may not.

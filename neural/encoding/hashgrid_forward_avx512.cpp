@@ -11,7 +11,8 @@
 // Both forms of (2) measured alike on this machine's AMD Zen 5 (about 1.1 cycles per table
 // row when every row is in L1): the gathers' 128 elements per point (16 levels x 8 corners)
 // cost what the scalar loop's 384 loads (index, weight, row) do. Gathers and the transpose
-// in (3) together measured 4% faster than point-by-point loads (T=2^15, L=16, 1 thread).
+// in (3) together measured 4% faster than point-by-point loads (T=2^15, L=16, 1 thread), but
+// a few percent slower on levels whose table exceeds the L2 (T=2^19), which keep the loads.
 // Setup of block j runs before accumulation of block j-1 so that, on levels whose table exceeds
 // the L2, block j's rows can be prefetched while block j-1 is summed.
 //
@@ -148,11 +149,12 @@ NRLAB_AVX512 inline __m512 madd(__m512 w, __m512 v, __m512 acc) {
   return kFused ? _mm512_fmadd_ps(w, v, acc) : _mm512_add_ps(acc, _mm512_mul_ps(w, v));
 }
 
-/// Step (2): point i of the block writes its level's F features at out[i * kF].
-template <int kD, int kF, bool kFused>
+/// Step (2): point i of the block writes its level's F features at out[i * kF]. kGather: F = 1
+/// and 2 gather the rows (see the file comment); otherwise point by point.
+template <int kD, int kF, bool kFused, bool kGather>
 NRLAB_AVX512 inline void accumulate_block(const float* table, const Stash& s, int nb, float* out) {
   constexpr int kCorners = 1 << kD;
-  if constexpr (kF == 1) {
+  if constexpr (kGather && kF == 1) {
     // One gather per corner fetches the block's 16 rows.
     const __mmask16 lanes = static_cast<__mmask16>(nb >= kLanes ? 0xffff : (1u << nb) - 1);
     __m512 acc = _mm512_setzero_ps();
@@ -163,7 +165,7 @@ NRLAB_AVX512 inline void accumulate_block(const float* table, const Stash& s, in
     }
     _mm512_mask_storeu_ps(out, lanes, acc);
     return;
-  } else if constexpr (kF == 2) {
+  } else if constexpr (kGather && kF == 2) {
     // A row is 8 bytes: one 64-bit gather fetches 8 points' rows as [point, feature] (16
     // floats), multiplied by their weights repeated per feature. (Gathers read their indices
     // as signed 32-bit: make_hashgrid_layout() keeps levels at 2^28 rows or fewer.)
@@ -300,7 +302,12 @@ NRLAB_AVX512 void forward_chunk(const HashGridSimdArgs& a, const float* xs, int6
       if (b > 0) {
         const int64_t i0 = (b - 1) * kLanes;
         const int nb = static_cast<int>(m - i0 < kLanes ? m - i0 : kLanes);
-        accumulate_block<kD, kF, kFused>(lv.table, stash[(b - 1) & 1], nb, level_out + i0 * kF);
+        if (lv.prefetch)
+          accumulate_block<kD, kF, kFused, false>(lv.table, stash[(b - 1) & 1], nb,
+                                                  level_out + i0 * kF);
+        else
+          accumulate_block<kD, kF, kFused, true>(lv.table, stash[(b - 1) & 1], nb,
+                                                 level_out + i0 * kF);
       }
     }
   }

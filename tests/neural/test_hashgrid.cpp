@@ -317,18 +317,25 @@ TEST(HashGrid, FastForwardIsBitIdenticalToTheGenericLoop) {
   // Every (D, F) with a fast path, both interpolations; small tables so that both dense and
   // hashed levels occur; an odd n (not a multiple of any vector width) over several parallel
   // chunks, so that blocks of 16 points end with 3 or 13 of them (both halves of the F = 2
-  // gathers); 7 levels and 16 (the F = 2 output transpose takes 8 levels at a time); 1 and 2
-  // threads. The fast forward is the AVX-512 kernel on CPUs that have it (and
-  // then the portable specialized loops are checked too), else the portable loops.
+  // gathers); 7 levels and 16 (the F = 2 output transpose takes 8 levels at a time); for
+  // F = 1, 2 in 3D also tables past the L2 (their levels prefetch and load point by point
+  // instead of gathering); 1 and 2 threads. The fast forward is the AVX-512 kernel on CPUs that
+  // have it (and then the portable specialized loops are checked too), else the portable loops.
   const bool simd = hashgrid_simd_forward_active(3, 2);
   if (!simd) std::printf("note: no AVX-512 forward on this CPU; checking the portable loops\n");
   const int saved = num_threads();
   for (int dims : {2, 3})
     for (int features : {1, 2, 4, 8})
       for (auto interp : {HashGridInterpolation::Linear, HashGridInterpolation::Smoothstep})
-        for (int levels : {7, 16}) {
+        for (int variant : {0, 1, 2}) {
+          const bool large = variant == 2;
+          if (large && (dims != 3 || features > 2)) continue;
+          const int levels = variant == 1 ? 16 : 7;
           ASSERT_TRUE(hashgrid_has_fast_path(dims, features));
-          Case c{dims, features, levels, dims == 2 ? 10 : 12, 3, levels == 7 ? 1.9f : 1.3f, interp};
+          Case c{dims,   features,
+                 levels, large ? 18 : dims == 2 ? 10 : 12,
+                 3,      levels == 7 ? 1.9f : 1.3f,
+                 interp};
           SCOPED_TRACE(describe(c));
           HashGridLayout l =
               make_hashgrid_layout(c.dims, c.features, c.levels, c.log2_t, c.base, c.b, c.interp);

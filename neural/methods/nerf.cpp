@@ -336,8 +336,8 @@ class Nerf final : public Method {
     const std::vector<int64_t>& row;         ///< ... in the round's rows row[a], row[a] + 1, ...
     const std::vector<int64_t>& live_count;  ///< per ray: samples in front of its termination
     const std::vector<int64_t>& rays;        ///< per ray: first sample, count
-    const std::vector<torch::Tensor>&
-        geometry;  ///< the rows' geometry features, block_rows per tensor
+    /// The rows' geometry features, block_rows rows per tensor.
+    const std::vector<torch::Tensor>& geometry;
     int64_t block_rows;
   };
 

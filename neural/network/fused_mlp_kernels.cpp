@@ -1,9 +1,11 @@
 #include "neural/network/fused_mlp_kernels.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <type_traits>
+#include <utility>
 
 #if defined(__AVX512BF16__) && defined(__AVX512F__)
 #include <immintrin.h>
@@ -53,9 +55,11 @@ constexpr int kPad = kLanes<float>;
 
 // Register blocking: kMr rows x kMaxNv vectors of accumulators (24 of 32 zmm registers with
 // AVX-512, 12 of 16 otherwise), the kMaxNv vectors of one weight row and a broadcast.
+// Narrower column blocks take more rows (block_rows() below).
 constexpr int kMaxNv = 4;
 constexpr int kMr = kRegisters == 32 ? 6 : 3;
-/// Rows per tile: 16 register blocks; at width 64 a tile's activations are 24 KB (AVX-512).
+/// Rows per tile: 16 register blocks of kMr rows; at width 64 a tile's activations are 24 KB
+/// (AVX-512).
 constexpr int kTile = 16 * kMr;
 /// Weight-gradient slices per batch at most (see the header).
 constexpr int kMaxSlices = 16;
@@ -103,15 +107,28 @@ inline float from_bf16(uint16_t b) {
   return f;
 }
 
-/// C[MR x NV vectors] = init + sum_k A(r, k) * B[k, :]: A(r, k) = A[r * a_rs + k * a_cs], B rows
-/// ldb apart, C rows ldc apart. init is C itself (accumulate), the bias row, or zero.
+/// What a block does to its results before storing them: nothing, an activation (relu, leaky
+/// relu), or, in the backward pass, the product with an activation's derivative read from the
+/// saved activations `mask` (same layout as C). The scalar loops of activate() and
+/// activation_backward() compute the same values (the same comparisons and products).
+enum class Epilogue { None, Relu, Leaky, ReluMask, LeakyMask };
+template <class T>
+struct Epi {
+  Epilogue kind = Epilogue::None;
+  T slope = T(0);
+  const T* mask = nullptr;  ///< rows ldc apart, as C
+};
+
+/// C[MR x NV vectors] = epilogue(init + sum_k A(r, k) * B[k, :]): A(r, k) = A[r * a_rs + k *
+/// a_cs], B rows ldb apart, C rows ldc apart. init is C itself (accumulate), the bias row, or
+/// zero.
 template <class T, int MR, int NV>
 void block(int K, const T* A, int64_t a_rs, int64_t a_cs, const T* B, int64_t ldb, T* C,
-           int64_t ldc, const T* bias, bool accumulate) {
+           int64_t ldc, const T* bias, bool accumulate, const Epi<T>& epi) {
   using V = typename Simd<T>::V;
   constexpr int L = kLanes<T>;
   V acc[MR][NV];
-#pragma GCC unroll 8
+#pragma GCC unroll 16
   for (int r = 0; r < MR; ++r)
 #pragma GCC unroll 8
     for (int j = 0; j < NV; ++j)
@@ -120,14 +137,46 @@ void block(int K, const T* A, int64_t a_rs, int64_t a_cs, const T* B, int64_t ld
     V b[NV];
 #pragma GCC unroll 8
     for (int j = 0; j < NV; ++j) b[j] = load(B + k * ldb + j * L);
-#pragma GCC unroll 8
+#pragma GCC unroll 16
     for (int r = 0; r < MR; ++r) {
       const T a = A[r * a_rs + k * a_cs];
 #pragma GCC unroll 8
       for (int j = 0; j < NV; ++j) acc[r][j] += a * b[j];
     }
   }
+  const V zero{};
+  const V slope = zero + epi.slope;
+  switch (epi.kind) {
+    case Epilogue::None:
+      break;
+    case Epilogue::Relu:  // as activate(): `v < 0 ? 0 : v` keeps NaN
+#pragma GCC unroll 16
+      for (int r = 0; r < MR; ++r)
 #pragma GCC unroll 8
+        for (int j = 0; j < NV; ++j) acc[r][j] = acc[r][j] < zero ? zero : acc[r][j];
+      break;
+    case Epilogue::Leaky:
+#pragma GCC unroll 16
+      for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+        for (int j = 0; j < NV; ++j) acc[r][j] = acc[r][j] > zero ? acc[r][j] : acc[r][j] * slope;
+      break;
+    case Epilogue::ReluMask:
+#pragma GCC unroll 16
+      for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+        for (int j = 0; j < NV; ++j)
+          acc[r][j] = load(epi.mask + r * ldc + j * L) > zero ? acc[r][j] : zero;
+      break;
+    case Epilogue::LeakyMask:
+#pragma GCC unroll 16
+      for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+        for (int j = 0; j < NV; ++j)
+          acc[r][j] = load(epi.mask + r * ldc + j * L) > zero ? acc[r][j] : acc[r][j] * slope;
+      break;
+  }
+#pragma GCC unroll 16
   for (int r = 0; r < MR; ++r)
 #pragma GCC unroll 8
     for (int j = 0; j < NV; ++j) store(C + r * ldc + j * L, acc[r][j]);
@@ -135,40 +184,52 @@ void block(int K, const T* A, int64_t a_rs, int64_t a_cs, const T* B, int64_t ld
 
 template <class T>
 using BlockFn = void (*)(int, const T*, int64_t, int64_t, const T*, int64_t, T*, int64_t,
-                         const T*, bool);
+                         const T*, bool, const Epi<T>&);
 
-template <class T, int MR>
-BlockFn<T> pick_nv(int nv) {
-  switch (nv) {
-    case 1: return &block<T, MR, 1>;
-    case 2: return &block<T, MR, 2>;
-    case 3: return &block<T, MR, 3>;
-    default: return &block<T, MR, 4>;
-  }
+/// Rows per register block for nv vectors of columns: as many as keep 24 accumulators (12 with
+/// 16 registers), at most 12.
+constexpr int block_rows(int nv) {
+  return std::min(12, (kRegisters == 32 ? 24 : 12) / nv);
+}
+
+// Whole tiles split into whole blocks of every width.
+static_assert(kTile % block_rows(1) == 0 && kTile % block_rows(2) == 0 &&
+              kTile % block_rows(3) == 0 && kTile % block_rows(4) == 0);
+
+/// The block kernels for nv vectors of columns, indexed by rows - 1.
+template <class T, int NV, int... I>
+constexpr std::array<BlockFn<T>, sizeof...(I)> block_table(std::integer_sequence<int, I...>) {
+  return {&block<T, I + 1, NV>...};
 }
 template <class T>
 BlockFn<T> pick(int mr, int nv) {
-  switch (mr) {
-    case 1: return pick_nv<T, 1>(nv);
-    case 2: return pick_nv<T, 2>(nv);
-    case 3: return pick_nv<T, 3>(nv);
-    case 4: return pick_nv<T, 4>(nv);
-    case 5: return pick_nv<T, 5>(nv);
-    default: return pick_nv<T, 6>(nv);
+  static constexpr auto t1 = block_table<T, 1>(std::make_integer_sequence<int, block_rows(1)>());
+  static constexpr auto t2 = block_table<T, 2>(std::make_integer_sequence<int, block_rows(2)>());
+  static constexpr auto t3 = block_table<T, 3>(std::make_integer_sequence<int, block_rows(3)>());
+  static constexpr auto t4 = block_table<T, 4>(std::make_integer_sequence<int, block_rows(4)>());
+  switch (nv) {
+    case 1: return t1[static_cast<size_t>(mr - 1)];
+    case 2: return t2[static_cast<size_t>(mr - 1)];
+    case 3: return t3[static_cast<size_t>(mr - 1)];
+    default: return t4[static_cast<size_t>(mr - 1)];
   }
 }
 
-/// C[M, ncols] (=|+=) A(M x K) * B[K, ncols] (+ bias): ncols a multiple of the lane count.
+/// C[M, ncols] (=|+=) A(M x K) * B[K, ncols] (+ bias), then the epilogue: ncols a multiple of
+/// the lane count.
 template <class T>
 void gemm(int M, int ncols, int K, const T* A, int64_t a_rs, int64_t a_cs, const T* B,
-          int64_t ldb, T* C, int64_t ldc, const T* bias, bool accumulate) {
+          int64_t ldb, T* C, int64_t ldc, const T* bias, bool accumulate, const Epi<T>& epi = {}) {
   constexpr int L = kLanes<T>;
   for (int c0 = 0; c0 < ncols; c0 += kMaxNv * L) {
     const int nv = std::min(kMaxNv, (ncols - c0) / L);
-    for (int r0 = 0; r0 < M; r0 += kMr) {
-      const int mr = std::min(kMr, M - r0);
+    const int rows = block_rows(nv);
+    Epi<T> e = epi;
+    for (int r0 = 0; r0 < M; r0 += rows) {
+      const int mr = std::min(rows, M - r0);
+      if (epi.mask) e.mask = epi.mask + r0 * ldc + c0;
       pick<T>(mr, nv)(K, A + r0 * a_rs, a_rs, a_cs, B + c0, ldb, C + r0 * ldc + c0, ldc,
-                      bias ? bias + c0 : nullptr, accumulate);
+                      bias ? bias + c0 : nullptr, accumulate, e);
     }
   }
 }
@@ -361,7 +422,9 @@ struct Scratch {
   std::vector<T> x, h0, h1, out;
   std::vector<T> rounded;     ///< bf16 emulation: a layer's input rounded
   std::vector<uint16_t> a16;  ///< native bf16: a layer's input as bf16
-  explicit Scratch(const FusedMlpLayout& l) {
+  /// Sizes the buffers for `l` (zero: the input tile's padding must be). Kept buffers are
+  /// reused without a new allocation.
+  void reset(const FusedMlpLayout& l) {
     const int pmax = *std::max_element(l.padded.begin(), l.padded.end());
     x.assign(static_cast<size_t>(kTile) * l.padded[0], T(0));
     h0.assign(static_cast<size_t>(kTile) * pmax, T(0));
@@ -372,10 +435,49 @@ struct Scratch {
   }
 };
 
-/// z[M, pout] = h(M x K, rows ldh apart) * layer i's forward weights + bias: in T, or with bf16
-/// inputs and weights when the layout says so.
+/// The buffers of the calling thread's fused passes, kept from call to call: a training step
+/// would otherwise map fresh pages for them every time (the gradient slices are 0.7 MB at
+/// width 64), and page faults cost more than the products on small batches.
 template <class T>
-void layer_product(const Plan<T>& P, int i, int M, const T* h, int64_t ldh, T* z, Scratch<T>& s) {
+struct Workspace {
+  std::vector<Scratch<T>> scratch;  ///< one per pool thread
+  std::vector<T> grads;             ///< the weight-gradient slices
+  std::vector<Scratch<T>>& scratch_for(const FusedMlpLayout& l) {
+    scratch.resize(static_cast<size_t>(num_threads()));
+    for (Scratch<T>& s : scratch) s.reset(l);
+    return scratch;
+  }
+};
+template <class T>
+Workspace<T>& workspace() {
+  thread_local Workspace<T> w;
+  return w;
+}
+
+/// The epilogue that applies the hidden activation, where a block can (else activate() runs).
+template <class T>
+Epi<T> activation_epilogue(const FusedMlpLayout& l) {
+  Epi<T> e;
+  if (l.activation == FusedActivation::Relu) e.kind = Epilogue::Relu;
+  if (l.activation == FusedActivation::LeakyRelu) e = {Epilogue::Leaky, static_cast<T>(l.slope), nullptr};
+  return e;
+}
+/// The epilogue that multiplies by the hidden activation's derivative, read from the saved
+/// activations h (else activation_backward() runs).
+template <class T>
+Epi<T> derivative_epilogue(const FusedMlpLayout& l, const T* h) {
+  Epi<T> e;
+  if (l.activation == FusedActivation::Relu) e = {Epilogue::ReluMask, T(0), h};
+  if (l.activation == FusedActivation::LeakyRelu) e = {Epilogue::LeakyMask, static_cast<T>(l.slope), h};
+  return e;
+}
+
+/// z[M, pout] = epilogue(h(M x K, rows ldh apart) * layer i's forward weights + bias): in T, or
+/// with bf16 inputs and weights when the layout says so. Returns whether the epilogue ran (the
+/// bf16 products apply none).
+template <class T>
+bool layer_product(const Plan<T>& P, int i, int M, const T* h, int64_t ldh, T* z, Scratch<T>& s,
+                   const Epi<T>& epi) {
   const FusedMlpLayout& l = P.l;
   const int K = l.dims[i], pout = l.padded[i + 1];
   const T* bias = l.bias ? P.bias[i].data() : nullptr;
@@ -390,10 +492,11 @@ void layer_product(const Plan<T>& P, int i, int M, const T* h, int64_t ldh, T* z
         for (int k = 0; k < K; ++k) s.rounded[static_cast<size_t>(m) * K + k] = round_to_bf16(h[m * ldh + k]);
       gemm<T>(M, pout, K, s.rounded.data(), K, 1, P.wt[i].data(), pout, z, pout, bias, false);
 #endif
-      return;
+      return false;
     }
   }
-  gemm<T>(M, pout, K, h, ldh, 1, P.wt[i].data(), pout, z, pout, bias, false);
+  gemm<T>(M, pout, K, h, ldh, 1, P.wt[i].data(), pout, z, pout, bias, false, epi);
+  return true;
 }
 
 /// Copies rows [row0, row0 + M) of x into the padded input tile (padding stays zero).
@@ -404,30 +507,50 @@ void load_input(const FusedMlpLayout& l, const T* x, int64_t row0, int M, Scratc
     std::memcpy(&s.x[static_cast<size_t>(m) * p], x + (row0 + m) * d, sizeof(T) * d);
 }
 
+/// to[m * d + c] = from[m * ld + c] for M rows of d columns: one copy where the rows are
+/// contiguous, else element by element (d is small here: a call per row costs more).
+template <class T>
+void unpad_rows(const T* from, int64_t ld, int M, int d, T* to) {
+  if (ld == d) {
+    std::memcpy(to, from, sizeof(T) * static_cast<size_t>(M) * d);
+    return;
+  }
+  for (int m = 0; m < M; ++m) {
+    const T* f = from + m * ld;
+    T* t = to + static_cast<int64_t>(m) * d;
+    for (int c = 0; c < d; ++c) t[c] = f[c];
+  }
+}
+
 template <class T>
 void forward_tile(const Plan<T>& P, const T* x, int64_t n, int64_t row0, int M, T* y, T* saved,
                   Scratch<T>& s) {
   const FusedMlpLayout& l = P.l;
   const int L = l.n_layers();
-  load_input(l, x, row0, M, s);
-  const T* h = s.x.data();
-  int64_t ldh = l.padded[0];
+  // The first product reads x where it is (its rows need no padding), except that bf16 pairs
+  // of an odd input width read one padding column.
+  const T* h = x + row0 * l.dims[0];
+  int64_t ldh = l.dims[0];
+  if (l.bf16 && l.dims[0] % 2 == 1) {
+    load_input(l, x, row0, M, s);
+    h = s.x.data();
+    ldh = l.padded[0];
+  }
+  const Epi<T> act = activation_epilogue<T>(l);
   for (int i = 0; i < L; ++i) {
     const int pout = l.padded[i + 1];
     const bool last = i + 1 == L;
     T* z = last ? s.out.data()
            : saved ? saved + n * l.h_offset[i + 1] + row0 * pout
                    : (i % 2 ? s.h1 : s.h0).data();
-    layer_product(P, i, M, h, ldh, z, s);
+    const bool fused = layer_product(P, i, M, h, ldh, z, s, last ? Epi<T>{} : act);
     if (last) break;
     T* z_keep = saved && needs_z(l) ? saved + n * l.z_offset[i + 1] + row0 * pout : nullptr;
-    activate(l, z, z_keep, static_cast<int64_t>(M) * pout);
+    if (!fused || act.kind == Epilogue::None) activate(l, z, z_keep, static_cast<int64_t>(M) * pout);
     h = z;
     ldh = pout;
   }
-  const int d = l.dims[L], p = l.padded[L];
-  for (int m = 0; m < M; ++m)
-    std::memcpy(y + (row0 + m) * d, &s.out[static_cast<size_t>(m) * p], sizeof(T) * d);
+  unpad_rows(s.out.data(), l.padded[L], M, l.dims[L], y + row0 * l.dims[L]);
 }
 
 /// Offsets of layer i's weight and bias gradients in a slice's padded gradient buffer.
@@ -444,36 +567,61 @@ struct GradLayout {
   }
 };
 
+/// db[c] += sum over the M rows of dz[m * ldz + c], c < out. Where rows are padded (ldz a
+/// multiple of the lane count; the padding columns are zero and db has room for them), whole
+/// vectors, four rows at a time.
+template <class T>
+void add_column_sums(const T* dz, int64_t ldz, int M, int out, T* db) {
+  using V = typename Simd<T>::V;
+  constexpr int L = kLanes<T>;
+  if (ldz % L != 0) {
+    for (int m = 0; m < M; ++m)
+      for (int c = 0; c < out; ++c) db[c] += dz[m * ldz + c];
+    return;
+  }
+  for (int c0 = 0; c0 < out; c0 += L) {
+    V acc[4] = {V{}, V{}, V{}, V{}};
+    int m = 0;
+    for (; m + 4 <= M; m += 4)
+#pragma GCC unroll 4
+      for (int u = 0; u < 4; ++u) acc[u] += load(dz + (m + u) * ldz + c0);
+    for (; m < M; ++m) acc[0] += load(dz + m * ldz + c0);
+    store(db + c0, load(db + c0) + ((acc[0] + acc[1]) + (acc[2] + acc[3])));
+  }
+}
+
 template <class T>
 void backward_tile(const Plan<T>& P, const GradLayout& G, const T* x, int64_t n, int64_t row0,
                    int M, const T* saved, const T* dy, T* dx, T* grad, Scratch<T>& s) {
   const FusedMlpLayout& l = P.l;
   const int L = l.n_layers();
-  load_input(l, x, row0, M, s);
+  // Layer 0's input: x itself where its rows are already padded.
+  const T* x_in = x + row0 * l.dims[0];
+  if (l.dims[0] != l.padded[0]) {
+    load_input(l, x, row0, M, s);
+    x_in = s.x.data();
+  }
   const T* dz = dy + row0 * l.dims[L];
   int64_t ldz = l.dims[L];
   for (int i = L - 1; i >= 0; --i) {
     const int out = l.dims[i + 1], pin = l.padded[i];
-    const T* h_in = i == 0 ? s.x.data() : saved + n * l.h_offset[i] + row0 * pin;
+    const T* h_in = i == 0 ? x_in : saved + n * l.h_offset[i] + row0 * pin;
     // dW_i += dz^T h_in: rows are outputs, the sum runs over the tile's samples.
     gemm<T>(out, pin, M, dz, 1, ldz, h_in, pin, grad + G.w[i], pin, nullptr, true);
-    if (l.bias) {
-      T* db = grad + G.b[i];
-      for (int m = 0; m < M; ++m)
-        for (int c = 0; c < out; ++c) db[c] += dz[m * ldz + c];
-    }
+    if (l.bias) add_column_sums(dz, ldz, M, out, grad + G.b[i]);
     if (i == 0 && !dx) break;
-    // dh_i = dz W_i.
+    // dh_i = dz W_i, times the activation's derivative (but for layer 0: that is dx).
     T* dh = (i % 2 ? s.h1 : s.h0).data();
-    gemm<T>(M, pin, out, dz, ldz, 1, P.w[i].data(), pin, dh, pin, nullptr, false);
+    const Epi<T> deriv = i == 0 ? Epi<T>{} : derivative_epilogue(l, h_in);
+    gemm<T>(M, pin, out, dz, ldz, 1, P.w[i].data(), pin, dh, pin, nullptr, false, deriv);
     if (i == 0) {
-      const int d = l.dims[0];
-      for (int m = 0; m < M; ++m)
-        std::memcpy(dx + (row0 + m) * d, dh + static_cast<int64_t>(m) * pin, sizeof(T) * d);
+      unpad_rows(dh, pin, M, l.dims[0], dx + row0 * l.dims[0]);
       break;
     }
-    const T* z = needs_z(l) ? saved + n * l.z_offset[i] + row0 * pin : nullptr;
-    activation_backward(l, dh, h_in, z, static_cast<int64_t>(M) * pin);
+    if (deriv.kind == Epilogue::None) {
+      const T* z = needs_z(l) ? saved + n * l.z_offset[i] + row0 * pin : nullptr;
+      activation_backward(l, dh, h_in, z, static_cast<int64_t>(M) * pin);
+    }
     dz = dh;
     ldz = pin;
   }
@@ -487,10 +635,7 @@ void forward_impl(const FusedMlpLayout& l, const FusedMlpParams<T>& p, const T* 
                   T* y, T* saved) {
   if (n <= 0) return;
   const Plan<T> P(l, p, false);
-  const int threads = num_threads();
-  std::vector<Scratch<T>> scratch;
-  scratch.reserve(static_cast<size_t>(threads));
-  for (int t = 0; t < threads; ++t) scratch.emplace_back(l);
+  std::vector<Scratch<T>>& scratch = workspace<T>().scratch_for(l);
   parallel_for(n_tiles(n), 4, [&](int64_t b, int64_t e, int t) {
     for (int64_t tile = b; tile < e; ++tile) {
       const int64_t row0 = tile * kTile;
@@ -506,13 +651,12 @@ void backward_impl(const FusedMlpLayout& l, const FusedMlpParams<T>& p, const T*
   const int L = l.n_layers();
   const GradLayout G(l);
   const int S = n > 0 ? slice_count(n) : 0;
-  std::vector<T> grads(static_cast<size_t>(std::max(S, 1)) * G.size, T(0));
+  Workspace<T>& ws = workspace<T>();
+  std::vector<T>& grads = ws.grads;
+  grads.assign(static_cast<size_t>(std::max(S, 1)) * G.size, T(0));
   if (n > 0) {
     const Plan<T> P(l, p, true);
-    const int threads = num_threads();
-    std::vector<Scratch<T>> scratch;
-    scratch.reserve(static_cast<size_t>(threads));
-    for (int t = 0; t < threads; ++t) scratch.emplace_back(l);
+    std::vector<Scratch<T>>& scratch = ws.scratch_for(l);
     const int64_t tiles = n_tiles(n);
     parallel_for(S, 1, [&](int64_t b, int64_t e, int t) {
       for (int64_t slice = b; slice < e; ++slice) {

@@ -529,9 +529,9 @@ class Nerf final : public Method {
           if (more[a]) next.push_back(active[a]);
         clock.lap(phase.termination);
         if (!training) {
-          RoundSamples round{active, round_from,      round_row, live_counts,
-                             s.rays, geometry_blocks, kBlock};
-          color_round(round, ray_directions, rgb_all);
+          const RoundSamples this_round{active, round_from,      round_row, live_counts,
+                                        s.rays, geometry_blocks, kBlock};
+          color_round(this_round, ray_directions, rgb_all);
           clock.lap(phase.fields);
         }
         active.swap(next);

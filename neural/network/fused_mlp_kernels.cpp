@@ -119,6 +119,48 @@ struct Epi {
   const T* mask = nullptr;  ///< rows ldc apart, as C
 };
 
+/// Applies the epilogue to a block's accumulators (row r, vector j of C at r * ldc + j lanes).
+template <class T, int MR, int NV, class V>
+inline void apply_epilogue(V (&acc)[MR][NV], const Epi<T>& epi, int64_t ldc) {
+  constexpr int L = kLanes<T>;
+  const V zero{};
+  const V slope = zero + epi.slope;
+  switch (epi.kind) {
+    case Epilogue::None:
+      return;
+    case Epilogue::Relu:  // as activate(): `v < 0 ? 0 : v` keeps NaN
+#pragma GCC unroll 16
+      for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+        for (int j = 0; j < NV; ++j) acc[r][j] = acc[r][j] < zero ? zero : acc[r][j];
+      return;
+    case Epilogue::Leaky:
+#pragma GCC unroll 16
+      for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+        for (int j = 0; j < NV; ++j) acc[r][j] = acc[r][j] > zero ? acc[r][j] : acc[r][j] * slope;
+      return;
+    case Epilogue::ReluMask:
+#pragma GCC unroll 16
+      for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+        for (int j = 0; j < NV; ++j) {
+          const V h = load<T>(epi.mask + r * ldc + j * L);
+          acc[r][j] = h > zero ? acc[r][j] : zero;
+        }
+      return;
+    case Epilogue::LeakyMask:
+#pragma GCC unroll 16
+      for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+        for (int j = 0; j < NV; ++j) {
+          const V h = load<T>(epi.mask + r * ldc + j * L);
+          acc[r][j] = h > zero ? acc[r][j] : acc[r][j] * slope;
+        }
+      return;
+  }
+}
+
 /// C[MR x NV vectors] = epilogue(init + sum_k A(r, k) * B[k, :]): A(r, k) = A[r * a_rs + k *
 /// a_cs], B rows ldb apart, C rows ldc apart. init is C itself (accumulate), the bias row, or
 /// zero.
@@ -144,38 +186,7 @@ void block(int K, const T* A, int64_t a_rs, int64_t a_cs, const T* B, int64_t ld
       for (int j = 0; j < NV; ++j) acc[r][j] += a * b[j];
     }
   }
-  const V zero{};
-  const V slope = zero + epi.slope;
-  switch (epi.kind) {
-    case Epilogue::None:
-      break;
-    case Epilogue::Relu:  // as activate(): `v < 0 ? 0 : v` keeps NaN
-#pragma GCC unroll 16
-      for (int r = 0; r < MR; ++r)
-#pragma GCC unroll 8
-        for (int j = 0; j < NV; ++j) acc[r][j] = acc[r][j] < zero ? zero : acc[r][j];
-      break;
-    case Epilogue::Leaky:
-#pragma GCC unroll 16
-      for (int r = 0; r < MR; ++r)
-#pragma GCC unroll 8
-        for (int j = 0; j < NV; ++j) acc[r][j] = acc[r][j] > zero ? acc[r][j] : acc[r][j] * slope;
-      break;
-    case Epilogue::ReluMask:
-#pragma GCC unroll 16
-      for (int r = 0; r < MR; ++r)
-#pragma GCC unroll 8
-        for (int j = 0; j < NV; ++j)
-          acc[r][j] = load(epi.mask + r * ldc + j * L) > zero ? acc[r][j] : zero;
-      break;
-    case Epilogue::LeakyMask:
-#pragma GCC unroll 16
-      for (int r = 0; r < MR; ++r)
-#pragma GCC unroll 8
-        for (int j = 0; j < NV; ++j)
-          acc[r][j] = load(epi.mask + r * ldc + j * L) > zero ? acc[r][j] : acc[r][j] * slope;
-      break;
-  }
+  apply_epilogue<T, MR, NV>(acc, epi, ldc);
 #pragma GCC unroll 16
   for (int r = 0; r < MR; ++r)
 #pragma GCC unroll 8
@@ -235,65 +246,106 @@ void gemm(int M, int ncols, int K, const T* A, int64_t a_rs, int64_t a_cs, const
 }
 
 #if NRLAB_NATIVE_BF16
-/// The bf16 form of block(): A holds bf16 pairs (A(r, 2p), A(r, 2p + 1)) as uint32, rows lda
-/// pairs apart; B is [KP][ldb] bf16 with each column's pair adjacent (2 ncols per pair row).
+/// The bf16 form of block(): C[MR x NV vectors] = epilogue(init + sum_p A(r, p) . B[p, :]), where
+/// A(r, p) = A[r * a_rs + p * a_cs] is a pair of bf16 (two consecutive terms of the sum) and B
+/// is [KP][ldb] bf16 with each column's pair adjacent (2 ncols per pair row). The products are
+/// AVX512_BF16 dot products of pairs into float32 sums.
 template <int MR, int NV>
-void block_bf16(int KP, const uint32_t* A, int64_t lda, const uint16_t* B, int64_t ldb, float* C,
-                int64_t ldc, const float* bias) {
-  __m512 acc[MR][NV];
-#pragma GCC unroll 8
+void block_bf16(int KP, const uint32_t* A, int64_t a_rs, int64_t a_cs, const uint16_t* B,
+                int64_t ldb, float* C, int64_t ldc, const float* bias, bool accumulate,
+                const Epi<float>& epi) {
+  using V = Simd<float>::V;
+  V acc[MR][NV];
+#pragma GCC unroll 16
   for (int r = 0; r < MR; ++r)
 #pragma GCC unroll 8
-    for (int j = 0; j < NV; ++j) acc[r][j] = bias ? _mm512_loadu_ps(bias + j * 16) : _mm512_setzero_ps();
+    for (int j = 0; j < NV; ++j)
+      acc[r][j] = accumulate ? load(C + r * ldc + j * 16) : bias ? load(bias + j * 16) : V{};
   for (int p = 0; p < KP; ++p) {
     __m512bh b[NV];
 #pragma GCC unroll 8
     for (int j = 0; j < NV; ++j) b[j] = (__m512bh)_mm512_loadu_si512(B + p * ldb + j * 32);
-#pragma GCC unroll 8
+#pragma GCC unroll 16
     for (int r = 0; r < MR; ++r) {
-      const __m512bh a = (__m512bh)_mm512_set1_epi32(static_cast<int>(A[r * lda + p]));
+      const __m512bh a = (__m512bh)_mm512_set1_epi32(static_cast<int>(A[r * a_rs + p * a_cs]));
 #pragma GCC unroll 8
-      for (int j = 0; j < NV; ++j) acc[r][j] = _mm512_dpbf16_ps(acc[r][j], a, b[j]);
+      for (int j = 0; j < NV; ++j) acc[r][j] = (V)_mm512_dpbf16_ps((__m512)acc[r][j], a, b[j]);
     }
   }
-#pragma GCC unroll 8
+  apply_epilogue<float, MR, NV>(acc, epi, ldc);
+#pragma GCC unroll 16
   for (int r = 0; r < MR; ++r)
 #pragma GCC unroll 8
-    for (int j = 0; j < NV; ++j) _mm512_storeu_ps(C + r * ldc + j * 16, acc[r][j]);
+    for (int j = 0; j < NV; ++j) store(C + r * ldc + j * 16, acc[r][j]);
 }
 
-using BlockBf16Fn = void (*)(int, const uint32_t*, int64_t, const uint16_t*, int64_t, float*, int64_t,
-                             const float*);
-template <int MR>
-BlockBf16Fn pick_bf16_nv(int nv) {
-  switch (nv) {
-    case 1: return &block_bf16<MR, 1>;
-    case 2: return &block_bf16<MR, 2>;
-    case 3: return &block_bf16<MR, 3>;
-    default: return &block_bf16<MR, 4>;
-  }
+using BlockBf16Fn = void (*)(int, const uint32_t*, int64_t, int64_t, const uint16_t*, int64_t,
+                             float*, int64_t, const float*, bool, const Epi<float>&);
+template <int NV, int... I>
+constexpr std::array<BlockBf16Fn, sizeof...(I)> block_bf16_table(std::integer_sequence<int, I...>) {
+  return {&block_bf16<I + 1, NV>...};
 }
 BlockBf16Fn pick_bf16(int mr, int nv) {
-  switch (mr) {
-    case 1: return pick_bf16_nv<1>(nv);
-    case 2: return pick_bf16_nv<2>(nv);
-    case 3: return pick_bf16_nv<3>(nv);
-    case 4: return pick_bf16_nv<4>(nv);
-    case 5: return pick_bf16_nv<5>(nv);
-    default: return pick_bf16_nv<6>(nv);
+  static constexpr auto t1 = block_bf16_table<1>(std::make_integer_sequence<int, block_rows(1)>());
+  static constexpr auto t2 = block_bf16_table<2>(std::make_integer_sequence<int, block_rows(2)>());
+  static constexpr auto t3 = block_bf16_table<3>(std::make_integer_sequence<int, block_rows(3)>());
+  static constexpr auto t4 = block_bf16_table<4>(std::make_integer_sequence<int, block_rows(4)>());
+  switch (nv) {
+    case 1: return t1[static_cast<size_t>(mr - 1)];
+    case 2: return t2[static_cast<size_t>(mr - 1)];
+    case 3: return t3[static_cast<size_t>(mr - 1)];
+    default: return t4[static_cast<size_t>(mr - 1)];
   }
 }
 
-/// C[M, ncols] = A(M x 2 KP, bf16 pairs) * B + bias, ncols a multiple of 16.
-void gemm_bf16(int M, int ncols, int KP, const uint32_t* A, int64_t lda, const uint16_t* B,
-               float* C, int64_t ldc, const float* bias) {
-  const int64_t ldb = 2 * static_cast<int64_t>(ncols);
+/// C[M, ncols] (=|+=) A(M x 2 KP, bf16 pairs) * B (+ bias), then the epilogue; ncols a multiple
+/// of 16, B rows ldb bf16 apart.
+void gemm_bf16(int M, int ncols, int KP, const uint32_t* A, int64_t a_rs, int64_t a_cs,
+               const uint16_t* B, int64_t ldb, float* C, int64_t ldc, const float* bias,
+               bool accumulate, const Epi<float>& epi = {}) {
   for (int c0 = 0; c0 < ncols; c0 += kMaxNv * 16) {
     const int nv = std::min(kMaxNv, (ncols - c0) / 16);
-    for (int r0 = 0; r0 < M; r0 += kMr) {
-      const int mr = std::min(kMr, M - r0);
-      pick_bf16(mr, nv)(KP, A + r0 * lda, lda, B + 2 * c0, ldb, C + r0 * ldc + c0, ldc,
-                        bias ? bias + c0 : nullptr);
+    const int rows = block_rows(nv);
+    Epi<float> e = epi;
+    for (int r0 = 0; r0 < M; r0 += rows) {
+      const int mr = std::min(rows, M - r0);
+      if (epi.mask) e.mask = epi.mask + r0 * ldc + c0;
+      pick_bf16(mr, nv)(KP, A + r0 * a_rs, a_rs, a_cs, B + 2 * c0, ldb, C + r0 * ldc + c0, ldc,
+                        bias ? bias + c0 : nullptr, accumulate, e);
+    }
+  }
+}
+
+/// dst row m = src row m (K values, rows lds apart) as bf16, padded with a zero to an even
+/// length (2 ceil(K / 2) per row): the A pairs of a product that sums over K.
+void bf16_rows(const float* src, int64_t lds, int M, int K, uint16_t* dst) {
+  const int w = 2 * ((K + 1) / 2);
+  for (int m = 0; m < M; ++m) {
+    to_bf16(src + m * lds, dst + static_cast<int64_t>(m) * w, K);
+    if (K < w) dst[static_cast<int64_t>(m) * w + K] = 0;
+  }
+}
+
+/// Rows 2p and 2p + 1 of src (cols values, rows lds apart) interleaved as bf16 pairs: dst[p *
+/// ldd + 2c + q] = src[(2p + q) * lds + c] for p < ceil(M / 2) (a missing last row is zero):
+/// the operands of a product that sums over rows (samples).
+void bf16_row_pairs(const float* src, int64_t lds, int M, int cols, uint16_t* dst, int64_t ldd) {
+  // Lane order of cvtne2ps's [a0..a15 | b0..b15] for the pairs (a0, b0), (a1, b1), ...
+  alignas(64) static constexpr uint16_t kInterleave[32] = {0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5,
+                                                           21, 6, 22, 7, 23, 8, 24, 9, 25, 10, 26,
+                                                           11, 27, 12, 28, 13, 29, 14, 30, 15, 31};
+  const __m512i order = _mm512_load_si512(kInterleave);
+  for (int p = 0; 2 * p < M; ++p) {
+    const float* a = src + 2 * p * lds;
+    const float* b = 2 * p + 1 < M ? a + lds : nullptr;
+    for (int c0 = 0; c0 < cols; c0 += 16) {
+      const int n = std::min(16, cols - c0);
+      const auto k = static_cast<__mmask16>((1u << n) - 1);
+      const __m512 va = _mm512_maskz_loadu_ps(k, a + c0);
+      const __m512 vb = b ? _mm512_maskz_loadu_ps(k, b + c0) : _mm512_setzero_ps();
+      const __m512i both = (__m512i)_mm512_cvtne2ps_pbh(vb, va);
+      const auto k2 = static_cast<__mmask32>(n == 16 ? ~0u : (1u << (2 * n)) - 1);
+      _mm512_mask_storeu_epi16(dst + p * ldd + 2 * c0, k2, _mm512_permutexvar_epi16(order, both));
     }
   }
 }
@@ -368,14 +420,15 @@ bool needs_z(const FusedMlpLayout& l) {
 
 /// The weights of one call, padded: wt[i] = W_i^T [dims[i], padded[i+1]] for the forward,
 /// w[i] = W_i [dims[i+1], padded[i]] for the input gradient, bias[i] [padded[i+1]].
-/// With bf16 the forward weights are rounded: wb[i] = W_i^T as bf16 pairs [ceil(dims[i] / 2),
-/// 2 padded[i+1]] for the AVX512_BF16 kernels, or wt[i] holds the rounded values for the
-/// float32 emulation.
+/// With bf16 the weights are rounded. For the AVX512_BF16 kernels wb[i] = W_i^T as bf16 pairs
+/// [ceil(dims[i] / 2), 2 padded[i+1]] (forward) and wbb[i] = W_i as bf16 pairs
+/// [ceil(dims[i+1] / 2), 2 padded[i]] (input gradient); for the float32 emulation wt[i] and
+/// w[i] hold the rounded values.
 template <class T>
 struct Plan {
   const FusedMlpLayout& l;
   std::vector<std::vector<T>> wt, w, bias;
-  std::vector<std::vector<uint16_t>> wb;
+  std::vector<std::vector<uint16_t>> wb, wbb;
 
   Plan(const FusedMlpLayout& layout, const FusedMlpParams<T>& p, bool backward) : l(layout) {
     const int L = l.n_layers();
@@ -396,15 +449,24 @@ struct Plan {
       }
       if constexpr (std::is_same_v<T, float>) {
         if (l.bf16 && NRLAB_NATIVE_BF16) {
-          const int pairs = (in + 1) / 2;
+          // The bf16 pairs of rows 2p and 2p + 1 of a [rows, cols] matrix, interleaved.
+          auto pairs_of = [](const std::vector<T>& m, int rows, int cols) {
+            std::vector<uint16_t> b(static_cast<size_t>((rows + 1) / 2) * 2 * cols, 0);
+            for (int k = 0; k < rows; ++k)
+              for (int o = 0; o < cols; ++o)
+                b[(static_cast<size_t>(k / 2) * cols + o) * 2 + k % 2] =
+                    static_cast<uint16_t>(bf16_bits(m[static_cast<size_t>(k) * cols + o]));
+            return b;
+          };
           wb.resize(static_cast<size_t>(L));
-          wb[i].assign(static_cast<size_t>(pairs) * 2 * pout, 0);
-          for (int k = 0; k < in; ++k)
-            for (int o = 0; o < pout; ++o)
-              wb[i][(static_cast<size_t>(k / 2) * pout + o) * 2 + k % 2] =
-                  static_cast<uint16_t>(bf16_bits(wt[i][static_cast<size_t>(k) * pout + o]));
+          wb[i] = pairs_of(wt[i], in, pout);
+          if (backward) {
+            wbb.resize(static_cast<size_t>(L));
+            wbb[i] = pairs_of(w[i], out, pin);
+          }
         } else if (l.bf16) {
           for (T& v : wt[i]) v = round_to_bf16(v);
+          for (T& v : w[i]) v = round_to_bf16(v);
         }
       }  // float64 runs in full precision (see FusedMlpLayout::bf16)
       if (l.bias) {
@@ -420,8 +482,9 @@ struct Plan {
 template <class T>
 struct Scratch {
   std::vector<T> x, h0, h1, out;
-  std::vector<T> rounded;     ///< bf16 emulation: a layer's input rounded
-  std::vector<uint16_t> a16;  ///< native bf16: a layer's input as bf16
+  std::vector<T> rounded, rounded_dz;  ///< bf16 emulation: a product's operands rounded
+  std::vector<uint16_t> a16;           ///< native bf16: A rows (a layer's input, or dz)
+  std::vector<uint16_t> dz_pairs, h_pairs;  ///< native bf16: the weight gradient's operands
   /// Sizes the buffers for `l` (zero: the input tile's padding must be). Kept buffers are
   /// reused without a new allocation.
   void reset(const FusedMlpLayout& l) {
@@ -430,8 +493,16 @@ struct Scratch {
     h0.assign(static_cast<size_t>(kTile) * pmax, T(0));
     h1.assign(static_cast<size_t>(kTile) * pmax, T(0));
     out.assign(static_cast<size_t>(kTile) * pmax, T(0));
-    if (l.bf16 && NRLAB_NATIVE_BF16) a16.assign(static_cast<size_t>(kTile) * pmax, 0);
-    if (l.bf16 && !NRLAB_NATIVE_BF16) rounded.assign(static_cast<size_t>(kTile) * pmax, T(0));
+    const size_t pair_rows = static_cast<size_t>(kTile + 1) / 2;
+    if (l.bf16 && NRLAB_NATIVE_BF16) {
+      a16.assign(static_cast<size_t>(kTile) * pmax, 0);
+      dz_pairs.assign(pair_rows * 2 * pmax, 0);
+      h_pairs.assign(pair_rows * 2 * pmax, 0);
+    }
+    if (l.bf16 && !NRLAB_NATIVE_BF16) {
+      rounded.assign(static_cast<size_t>(kTile) * pmax, T(0));
+      rounded_dz.assign(static_cast<size_t>(kTile) * pmax, T(0));
+    }
   }
 };
 
@@ -473,10 +544,9 @@ Epi<T> derivative_epilogue(const FusedMlpLayout& l, const T* h) {
 }
 
 /// z[M, pout] = epilogue(h(M x K, rows ldh apart) * layer i's forward weights + bias): in T, or
-/// with bf16 inputs and weights when the layout says so. Returns whether the epilogue ran (the
-/// bf16 products apply none).
+/// with bf16 inputs and weights when the layout says so.
 template <class T>
-bool layer_product(const Plan<T>& P, int i, int M, const T* h, int64_t ldh, T* z, Scratch<T>& s,
+void layer_product(const Plan<T>& P, int i, int M, const T* h, int64_t ldh, T* z, Scratch<T>& s,
                    const Epi<T>& epi) {
   const FusedMlpLayout& l = P.l;
   const int K = l.dims[i], pout = l.padded[i + 1];
@@ -484,19 +554,19 @@ bool layer_product(const Plan<T>& P, int i, int M, const T* h, int64_t ldh, T* z
   if constexpr (std::is_same_v<T, float>) {
     if (l.bf16) {
 #if NRLAB_NATIVE_BF16
-      const int pairs = (K + 1) / 2;  // an odd K reads one padding column (zero)
-      for (int m = 0; m < M; ++m) to_bf16(h + m * ldh, s.a16.data() + static_cast<size_t>(m) * 2 * pairs, 2 * pairs);
-      gemm_bf16(M, pout, pairs, reinterpret_cast<const uint32_t*>(s.a16.data()), pairs, P.wb[i].data(), z, pout, bias);
+      const int pairs = (K + 1) / 2;  // an odd K gets a zero term
+      bf16_rows(h, ldh, M, K, s.a16.data());
+      gemm_bf16(M, pout, pairs, reinterpret_cast<const uint32_t*>(s.a16.data()), pairs, 1,
+                P.wb[i].data(), 2 * pout, z, pout, bias, false, epi);
 #else
       for (int m = 0; m < M; ++m)
         for (int k = 0; k < K; ++k) s.rounded[static_cast<size_t>(m) * K + k] = round_to_bf16(h[m * ldh + k]);
-      gemm<T>(M, pout, K, s.rounded.data(), K, 1, P.wt[i].data(), pout, z, pout, bias, false);
+      gemm<T>(M, pout, K, s.rounded.data(), K, 1, P.wt[i].data(), pout, z, pout, bias, false, epi);
 #endif
-      return false;
+      return;
     }
   }
   gemm<T>(M, pout, K, h, ldh, 1, P.wt[i].data(), pout, z, pout, bias, false, epi);
-  return true;
 }
 
 /// Copies rows [row0, row0 + M) of x into the padded input tile (padding stays zero).
@@ -527,15 +597,9 @@ void forward_tile(const Plan<T>& P, const T* x, int64_t n, int64_t row0, int M, 
                   Scratch<T>& s) {
   const FusedMlpLayout& l = P.l;
   const int L = l.n_layers();
-  // The first product reads x where it is (its rows need no padding), except that bf16 pairs
-  // of an odd input width read one padding column.
+  // The first product reads x where it is (its rows need no padding).
   const T* h = x + row0 * l.dims[0];
   int64_t ldh = l.dims[0];
-  if (l.bf16 && l.dims[0] % 2 == 1) {
-    load_input(l, x, row0, M, s);
-    h = s.x.data();
-    ldh = l.padded[0];
-  }
   const Epi<T> act = activation_epilogue<T>(l);
   for (int i = 0; i < L; ++i) {
     const int pout = l.padded[i + 1];
@@ -543,10 +607,10 @@ void forward_tile(const Plan<T>& P, const T* x, int64_t n, int64_t row0, int M, 
     T* z = last ? s.out.data()
            : saved ? saved + n * l.h_offset[i + 1] + row0 * pout
                    : (i % 2 ? s.h1 : s.h0).data();
-    const bool fused = layer_product(P, i, M, h, ldh, z, s, last ? Epi<T>{} : act);
+    layer_product(P, i, M, h, ldh, z, s, last ? Epi<T>{} : act);
     if (last) break;
     T* z_keep = saved && needs_z(l) ? saved + n * l.z_offset[i + 1] + row0 * pout : nullptr;
-    if (!fused || act.kind == Epilogue::None) activate(l, z, z_keep, static_cast<int64_t>(M) * pout);
+    if (act.kind == Epilogue::None) activate(l, z, z_keep, static_cast<int64_t>(M) * pout);
     h = z;
     ldh = pout;
   }
@@ -606,14 +670,47 @@ void backward_tile(const Plan<T>& P, const GradLayout& G, const T* x, int64_t n,
   for (int i = L - 1; i >= 0; --i) {
     const int out = l.dims[i + 1], pin = l.padded[i];
     const T* h_in = i == 0 ? x_in : saved + n * l.h_offset[i] + row0 * pin;
-    // dW_i += dz^T h_in: rows are outputs, the sum runs over the tile's samples.
-    gemm<T>(out, pin, M, dz, 1, ldz, h_in, pin, grad + G.w[i], pin, nullptr, true);
-    if (l.bias) add_column_sums(dz, ldz, M, out, grad + G.b[i]);
-    if (i == 0 && !dx) break;
-    // dh_i = dz W_i, times the activation's derivative (but for layer 0: that is dx).
     T* dh = (i % 2 ? s.h1 : s.h0).data();
+    const bool want_dh = i > 0 || dx;
+    // dh_i = dz W_i, times the activation's derivative (but for layer 0: that is dx).
     const Epi<T> deriv = i == 0 ? Epi<T>{} : derivative_epilogue(l, h_in);
-    gemm<T>(M, pin, out, dz, ldz, 1, P.w[i].data(), pin, dh, pin, nullptr, false, deriv);
+    if (l.bias) add_column_sums(dz, ldz, M, out, grad + G.b[i]);
+    bool done = false;
+    if constexpr (std::is_same_v<T, float>) {
+      if (l.bf16) {
+#if NRLAB_NATIVE_BF16
+        // dW_i += dz^T h_in sums over samples: both operands as pairs of rows. dh_i sums over
+        // outputs: dz's rows as bf16.
+        const int sample_pairs = (M + 1) / 2, out_pairs = (out + 1) / 2;
+        bf16_row_pairs(dz, ldz, M, out, s.dz_pairs.data(), 2 * out);
+        bf16_row_pairs(h_in, pin, M, pin, s.h_pairs.data(), 2 * pin);
+        gemm_bf16(out, pin, sample_pairs, reinterpret_cast<const uint32_t*>(s.dz_pairs.data()), 1,
+                  out, s.h_pairs.data(), 2 * pin, grad + G.w[i], pin, nullptr, true);
+        if (want_dh) {
+          bf16_rows(dz, ldz, M, out, s.a16.data());
+          gemm_bf16(M, pin, out_pairs, reinterpret_cast<const uint32_t*>(s.a16.data()), out_pairs,
+                    1, P.wbb[i].data(), 2 * pin, dh, pin, nullptr, false, deriv);
+        }
+#else
+        // The same products on rounded copies (the weights are rounded in the plan).
+        for (int m = 0; m < M; ++m)
+          for (int c = 0; c < out; ++c) s.rounded_dz[m * ldz + c] = round_to_bf16(dz[m * ldz + c]);
+        for (int64_t e = 0; e < static_cast<int64_t>(M) * pin; ++e) s.rounded[e] = round_to_bf16(h_in[e]);
+        gemm<T>(out, pin, M, s.rounded_dz.data(), 1, ldz, s.rounded.data(), pin, grad + G.w[i], pin,
+                nullptr, true);
+        if (want_dh)
+          gemm<T>(M, pin, out, s.rounded_dz.data(), ldz, 1, P.w[i].data(), pin, dh, pin, nullptr,
+                  false, deriv);
+#endif
+        done = true;
+      }
+    }
+    if (!done) {
+      // dW_i += dz^T h_in: rows are outputs, the sum runs over the tile's samples.
+      gemm<T>(out, pin, M, dz, 1, ldz, h_in, pin, grad + G.w[i], pin, nullptr, true);
+      if (want_dh) gemm<T>(M, pin, out, dz, ldz, 1, P.w[i].data(), pin, dh, pin, nullptr, false, deriv);
+    }
+    if (!want_dh) break;
     if (i == 0) {
       unpad_rows(dh, pin, M, l.dims[0], dx + row0 * l.dims[0]);
       break;

@@ -35,11 +35,12 @@ struct FusedMlpLayout {
   double slope = 0.01;  ///< leaky_relu's negative slope
   double beta = 1.0;    ///< softplus(z) = log(1 + exp(beta z)) / beta (identity above beta z > 20)
   bool bias = true;
-  /// Mixed precision: every layer's product in the forward pass takes its inputs and weights
-  /// rounded to bfloat16 and sums in float32 (AVX512_BF16's dot products where the build has
-  /// them, the same rounding with float32 multiply-adds otherwise); float64 runs ignore it. The
-  /// backward pass stays in full precision (weights and saved activations unrounded). Set it
-  /// after make_fused_mlp_layout().
+  /// Mixed precision: every product takes its operands rounded to bfloat16 and sums in float32
+  /// (AVX512_BF16's dot products where the build has them, the same rounding with float32
+  /// multiply-adds otherwise): in the forward pass each layer's inputs and weights, in the
+  /// backward pass dL/dz with the weights (input gradients) and with the layer's inputs
+  /// (weight gradients). Bias gradients, activations and their derivatives stay float32, and
+  /// so do the saved activations. float64 runs ignore it. Set it after make_fused_mlp_layout().
   bool bf16 = false;
 
   // Derived by make_fused_mlp_layout():

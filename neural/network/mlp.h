@@ -36,9 +36,9 @@ struct MlpConfig {
   /// layers (the reference, and the way to second derivatives); `auto`: fused when the width
   /// is at most kFusedMaxWidth (where it was measured to win), else torch.
   std::string implementation = "auto";
-  /// `float32`, or `bf16`: the fused forward pass multiplies bfloat16-rounded inputs and
-  /// weights and sums in float32 (mixed precision; the backward stays float32; float64 inputs
-  /// run in full precision). `nrlab bench training` measures its speed and error.
+  /// `float32`, or `bf16`: the fused MLP's products (forward and backward) multiply
+  /// bfloat16-rounded operands and sum in float32 (mixed precision; float64 inputs run in full
+  /// precision). `nrlab bench training` measures its speed and error.
   std::string precision = "float32";
 
   /// Whether this config runs the fused kernel (implementation fused, or auto up to

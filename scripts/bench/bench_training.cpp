@@ -55,29 +55,40 @@ double mlp_samples_per_second(const std::string& implementation, int width, bool
   return static_cast<double>(batch) / best;
 }
 
-/// The fused forward's error against the same MLP in float64 (LibTorch layers), on 65536 inputs
-/// U(0, 1): RMS and max of |y - y64|, relative to the RMS of y64.
-struct ForwardError {
-  double rms = 0, max = 0;
+/// An MLP's error in float32 (`implementation` fused or torch) against the same MLP in float64 (LibTorch layers), on 65536 inputs
+/// U(0, 1): RMS and max of |y - y64| relative to the RMS of y64, and the RMS of the parameter
+/// gradients' error (of sum(y * w), w ~ N(0, 1)) relative to the RMS of the float64 gradients.
+struct FusedError {
+  double rms = 0, max = 0, grad_rms = 0;
 };
-ForwardError fused_forward_error(int width, const std::string& precision) {
+FusedError fused_error(int width, const std::string& implementation, const std::string& precision) {
   torch::manual_seed(static_cast<uint64_t>(width));
   Config net = Config::parse(format("width: {}\nn_hidden_layers: 3\nactivation: relu\n"
-                                    "implementation: fused\nprecision: {}\n", width, precision),
+                                    "implementation: {}\nprecision: {}\n", width, implementation, precision),
                              "<bench>", "network");
   Config ref_net = Config::parse(format("width: {}\nn_hidden_layers: 3\nactivation: relu\n"
                                         "implementation: torch\n", width),
                                  "<bench>", "network");
   auto mlp = neural::create_mlp(net, 32, 3);
   auto ref = neural::create_mlp(ref_net, 32, 3);
-  torch::NoGradGuard no_grad;
-  for (size_t i = 0; i < mlp->parameters().size(); ++i) ref->parameters()[i].copy_(mlp->parameters()[i]);
+  {
+    torch::NoGradGuard no_grad;
+    for (size_t i = 0; i < mlp->parameters().size(); ++i) ref->parameters()[i].copy_(mlp->parameters()[i]);
+  }
   ref->to(torch::kFloat64);
-  const torch::Tensor x = torch::rand({65536, 32});
-  const torch::Tensor y = mlp->forward(x).to(torch::kFloat64), y64 = ref->forward(x.to(torch::kFloat64));
+  const torch::Tensor x = torch::rand({65536, 32}), w = torch::randn({65536, 3});
+  const torch::Tensor y = mlp->forward(x), y64 = ref->forward(x.to(torch::kFloat64));
+  (y * w).sum().backward();
+  (y64 * w.to(torch::kFloat64)).sum().backward();
+  torch::NoGradGuard no_grad;
   const double scale = y64.pow(2).mean().sqrt().item<double>();
-  const torch::Tensor e = (y - y64).abs();
-  return {e.pow(2).mean().sqrt().item<double>() / scale, e.max().item<double>() / scale};
+  const torch::Tensor e = (y.to(torch::kFloat64) - y64).abs();
+  std::vector<torch::Tensor> g, g64;
+  for (const auto& p : mlp->parameters()) g.push_back(p.grad().flatten().to(torch::kFloat64));
+  for (const auto& p : ref->parameters()) g64.push_back(p.grad().flatten());
+  const torch::Tensor ga = torch::cat(g), gb = torch::cat(g64);
+  return {e.pow(2).mean().sqrt().item<double>() / scale, e.max().item<double>() / scale,
+          (ga - gb).pow(2).mean().sqrt().item<double>() / gb.pow(2).mean().sqrt().item<double>()};
 }
 
 }  // namespace
@@ -90,7 +101,7 @@ int run_training_bench(const TrainingBenchOptions& o) {
               "M samples/s of forward + backward + Adam (train) and of the forward without autograd"
               " (infer):\n",
               static_cast<long long>(o.batch), o.repetitions, neural::fused_mlp_simd_name().c_str());
-  std::printf("  bf16: the fused forward's products in bfloat16 (%s), the backward in float32\n",
+  std::printf("  bf16: the fused MLP's products in bfloat16 (%s), forward and backward\n",
               neural::fused_mlp_native_bf16() ? "AVX512_BF16 dot products" : "emulated with float32 FMA");
   std::printf("  %5s %5s %7s | %9s %9s %6s | %9s %6s |\n", "width", "pass", "threads", "libtorch", "fused",
               "ratio", "bf16", "/fused");
@@ -111,11 +122,16 @@ int run_training_bench(const TrainingBenchOptions& o) {
         std::printf("\n");
       }
     }
-  std::printf("\nforward error against float64 (65536 inputs U(0, 1); |y - y64| relative to RMS(y64)):\n");
-  std::printf("  %5s | %10s %10s | %10s %10s\n", "width", "f32 rms", "f32 max", "bf16 rms", "bf16 max");
+  std::printf("\nerror against float64 (65536 inputs U(0, 1)): the output's |y - y64| relative to RMS(y64),\n"
+              "and the RMS error of all parameter gradients relative to their RMS (LibTorch's own float32 for\n"
+              "comparison; a ReLU unit whose input changes sign moves whole gradient terms):\n");
+  std::printf("  %5s | %10s | %10s %10s %10s | %10s %10s %10s\n", "width", "torch grad", "f32 rms", "f32 max",
+              "f32 grad", "bf16 rms", "bf16 max", "bf16 grad");
   for (int width : o.widths) {
-    const ForwardError f = fused_forward_error(width, "float32"), b = fused_forward_error(width, "bf16");
-    std::printf("  %5d | %10.2e %10.2e | %10.2e %10.2e\n", width, f.rms, f.max, b.rms, b.max);
+    const FusedError t = fused_error(width, "torch", "float32");
+    const FusedError f = fused_error(width, "fused", "float32"), b = fused_error(width, "fused", "bf16");
+    std::printf("  %5d | %10.2e | %10.2e %10.2e %10.2e | %10.2e %10.2e %10.2e\n", width, t.grad_rms, f.rms, f.max,
+                f.grad_rms, b.rms, b.max, b.grad_rms);
   }
 
   if (!o.skip_image_fit) {

@@ -137,8 +137,9 @@ void register_bench_command(CommandRegistry& r) {
         "  --repetitions N      timed fused passes, best reported (default 5)\n"
         "  --quick              batch 65536, reference 8192, 2 repetitions\n\n"
         "training: MLP throughput (32 -> 3 hidden layers of width 32, 64 and 128 -> 3, ReLU,\n"
-        "batch --batch (65536)) of LibTorch's layers and of the fused CPU MLP side by side:\n"
-        "forward + backward + Adam, and the forward alone, with 1 and 2 threads; then image_fit\n"
+        "batch --batch (65536)) of LibTorch's layers and of the fused CPU MLP (float32 and\n"
+        "bf16) side by side: forward + backward + Adam, and the forward alone, with 1 and 2\n"
+        "threads; the fused outputs' and gradients' error against float64; then image_fit\n"
         "(--config, default configs/methods/image_fit.yaml: 1024 x 1024 pattern with fine\n"
         "detail) on 2 threads: PSNR and SSIM after 30, 60 and 120 s of training (--quick: 5,\n"
         "10, 20 s).\n";

@@ -308,9 +308,89 @@ TEST(FusedMlp, Bf16ForwardMultipliesRoundedInputsAndWeights) {
       }
 }
 
-TEST(FusedMlp, Bf16TrainsWithFloat32GradientsOnAnyThreadCount) {
-  // The backward is float32 on unrounded weights and activations: the gradients are close to
-  // the float32 run's, and 1 and 2 threads give the same bits.
+/// The hidden activation's derivative at its input z, in float64 (softplus: 1 above beta z > 20).
+torch::Tensor activation_derivative(const std::string& act, const torch::Tensor& z) {
+  if (act == "relu") return (z > 0).to(z.scalar_type());
+  if (act == "leaky_relu") return torch::where(z > 0, torch::ones_like(z), torch::full_like(z, 0.1));
+  if (act == "softplus") return torch::where(2.0 * z > 20.0, torch::ones_like(z), torch::sigmoid(2.0 * z));
+  if (act == "silu") {
+    const torch::Tensor s = torch::sigmoid(z);
+    return s * (1 + z * (1 - s));
+  }
+  return torch::ones_like(z);
+}
+
+/// The bf16 backward's definition in float64, on the bf16 forward's activations: every product
+/// (weight gradient dz^T h and input gradient dz W) multiplies its operands rounded to bf16;
+/// bias gradients and activation derivatives are exact. Returns the parameter gradients (in
+/// parameters() order) and dL/dx for dL/dy = w. With `round_products` false the backward's
+/// operands stay exact (a float32 backward's definition).
+std::pair<std::vector<torch::Tensor>, torch::Tensor> bf16_backward_reference(Mlp& reference, const std::string& act,
+                                                                             const torch::Tensor& x,
+                                                                             const torch::Tensor& w, bool bias,
+                                                                             bool round_products = true) {
+  auto rb = [&](const torch::Tensor& t) { return round_products ? round_bf16(t) : t; };
+  torch::NoGradGuard no_grad;
+  auto params = reference.parameters();
+  const size_t per_layer = bias ? 2 : 1, layers = params.size() / per_layer;
+  std::vector<torch::Tensor> weights, h = {x.to(torch::kFloat64)}, z;
+  for (size_t i = 0; i < layers; ++i) {
+    weights.push_back(params[per_layer * i].to(torch::kFloat64));
+    torch::Tensor zi = torch::matmul(round_bf16(h.back()), round_bf16(weights[i]).t());
+    if (bias) zi = zi + params[per_layer * i + 1].to(torch::kFloat64);
+    z.push_back(zi);
+    if (i + 1 < layers) h.push_back(hidden_activation(act, zi));
+  }
+  std::vector<torch::Tensor> grads(params.size());
+  torch::Tensor g = w.to(torch::kFloat64);
+  for (size_t i = layers; i-- > 0;) {
+    grads[per_layer * i] = torch::matmul(rb(g).t(), rb(h[i]));
+    if (bias) grads[per_layer * i + 1] = g.sum(0);
+    g = torch::matmul(rb(g), rb(weights[i]));
+    if (i > 0) g = g * activation_derivative(act, z[i - 1]);
+  }
+  return {grads, g};
+}
+
+TEST(FusedMlp, Bf16BackwardMultipliesRoundedOperands) {
+  // Against the definition (bf16_backward_reference) the kernel differs by float32 sums and
+  // by the intermediate values that round to the other neighbouring bf16: RMS errors relative
+  // to each gradient's RMS at most 2e-3 (measured: 1e-8 to 6.5e-4). Against a float64 backward
+  // of the same (bf16) forward, which keeps every operand exact, the difference is bf16's: more
+  // than 5e-4 (measured 1.2e-3 to 1.1e-2), so the backward does round. Several tiles and a
+  // partial one with an odd row count (a half-filled pair of samples); odd input sizes.
+  const int tile = neural::fused_mlp_tile_rows();
+  auto rms_ratio = [](const torch::Tensor& a, const torch::Tensor& b) {
+    return (a.to(torch::kFloat64) - b).pow(2).mean().sqrt().item<double>() /
+           std::max(b.pow(2).mean().sqrt().item<double>(), 1e-30);
+  };
+  for (const std::string& act : kActivations)
+    for (int width : {16, 64, 128})
+      for (auto [in, out, hidden, bias] : {std::tuple{32, 3, 2, true}, std::tuple{35, 16, 1, false},
+                                           std::tuple{3, 1, 3, true}}) {
+        MlpConfig c = config(act, width, hidden, bias);
+        c.precision = "bf16";
+        Pair p = make_pair(in, out, c, torch::kFloat32);
+        const torch::Tensor x = torch::randn({3 * tile + 7, in});
+        const torch::Tensor w = torch::randn({x.size(0), out});
+        const Result r = run(*p.fused, x, w);
+        const auto [ref_grads, ref_dx] = bf16_backward_reference(*p.reference, act, x, w, bias);
+        const auto [exact_grads, exact_dx] = bf16_backward_reference(*p.reference, act, x, w, bias, false);
+        const size_t per_layer = bias ? 2 : 1;
+        const std::string what = format("{} width {} {}->{} x{}", act, width, in, out, hidden);
+        EXPECT_LE(rms_ratio(r.dx, ref_dx), 2e-3) << what << " dL/dx";
+        for (size_t i = 0; i < ref_grads.size(); ++i)
+          EXPECT_LE(rms_ratio(r.grads[i], ref_grads[i]), 2e-3) << what << " parameter " << i;
+        // Weight gradients (biases are exact) and dL/dx differ from unrounded products'.
+        EXPECT_GT(rms_ratio(r.dx, exact_dx), 5e-4) << what << " dL/dx: no bf16 rounding?";
+        for (size_t i = 0; i < exact_grads.size(); i += per_layer)
+          EXPECT_GT(rms_ratio(r.grads[i], exact_grads[i]), 5e-4) << what << " weight " << i << ": no bf16 rounding?";
+      }
+}
+
+TEST(FusedMlp, Bf16TrainsOnAnyThreadCount) {
+  // Both passes multiply in bf16: the gradients are close to the float32 run's, and 1 and 2
+  // threads give the same bits.
   const int saved = num_threads();
   MlpConfig c = config("relu", 64, 2);
   c.precision = "bf16";
@@ -332,8 +412,9 @@ TEST(FusedMlp, Bf16TrainsWithFloat32GradientsOnAnyThreadCount) {
   auto rms_ratio = [](const torch::Tensor& a, const torch::Tensor& b) {
     return (a - b).pow(2).mean().sqrt().item<double>() / b.pow(2).mean().sqrt().item<double>();
   };
-  // Measured: 0.45% for the output, 6.3% for dL/dx, 4-5.6% for the first layers' gradients (this net's
-  // weights, N(0, 0.25), are large: many units sit near their kink).
+  // Measured with a float32 backward: 0.45% for the output, 6.3% for dL/dx, 4-5.6% for the
+  // first layers' gradients (this net's weights, N(0, 0.25), are large: many units sit near
+  // their kink); the bf16 backward adds about 0.5%.
   EXPECT_LT(rms_ratio(one.y, full.y), 2e-2);
   EXPECT_LT(rms_ratio(one.dx, full.dx), 0.15);
   for (size_t i = 0; i < full.grads.size(); ++i) EXPECT_LT(rms_ratio(one.grads[i], full.grads[i]), 0.15) << i;

@@ -1,7 +1,7 @@
 // The fused MLP's kernels built for one ISA (NRLAB_EXPECTED_SIMD: "avx2" or "sse"; see
 // isa_fused_mlp_kernels.cpp) against a float64 reference written out here: forward, input
 // gradient and weight gradients, in float64 and float32, for every activation, over several
-// tiles and a partial one; the bf16 forward within bfloat16's rounding; 1 and 2 threads alike.
+// tiles and a partial one; bf16 within bfloat16's rounding; 1 and 2 threads alike.
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -183,6 +183,18 @@ double max_error(const std::vector<T>& a, const std::vector<double>& b) {
   return e;
 }
 
+/// RMS of a - b relative to the RMS of b.
+template <class T>
+double rms_error(const std::vector<T>& a, const std::vector<double>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double e = 0, s = 0;
+  for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+    e += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
+    s += b[i] * b[i];
+  }
+  return std::sqrt(e / std::max(s, 1e-300));
+}
+
 template <class T>
 void expect_close(const Results<T>& r, const Problem& p, double tol) {
   EXPECT_LT(max_error(r.y, p.y), tol) << "forward";
@@ -236,8 +248,9 @@ TEST_F(FusedMlpIsa, MatchesTheFloat64ReferenceForEveryActivation) {
 
 TEST_F(FusedMlpIsa, Bf16ForwardIsWithinBfloat16Rounding) {
   // Weights and inputs already bf16-representable: only the hidden activations are rounded
-  // (relative 2^-9 each), so the output stays within a few 1e-3 of the float64 reference; the
-  // backward pass is full precision.
+  // (relative 2^-9 each), so the output stays within a few 1e-3 of the float64 reference. The
+  // backward multiplies rounded operands too (dL/dz and the activations): the gradients stay
+  // within bf16's rounding of the reference, and 1 and 2 threads agree.
   const int64_t n = 2 * fused_mlp_tile_rows() + 3;
   const Problem p(FusedActivation::Relu, {32, 64, 64, 3}, n, true);
   FusedMlpLayout l = p.layout;
@@ -252,6 +265,19 @@ TEST_F(FusedMlpIsa, Bf16ForwardIsWithinBfloat16Rounding) {
   EXPECT_GT(e / scale, 0.0) << "no bf16 rounding happened";
   const Results<float> exact = run<float>(p, p.layout);
   EXPECT_LT(max_error(exact.y, p.y), 2e-4);
+  // RMS errors relative to the reference's RMS (ReLU units whose pre-activation changed sign
+  // move single gradient terms by whole products: element-wise bounds would be loose).
+  // Measured: 0.48% to 0.92%; float32 runs 1.2e-7 to 2.3e-7.
+  EXPECT_LT(rms_error(r.dx, p.dx), 3e-2);
+  for (int i = 0; i < l.n_layers(); ++i) {
+    EXPECT_LT(rms_error(r.dw[i], p.dw[i]), 3e-2) << "layer " << i;
+    EXPECT_GT(rms_error(r.dw[i], p.dw[i]), 100 * rms_error(exact.dw[i], p.dw[i])) << "layer " << i << ": no bf16 rounding?";
+  }
+  set_num_threads(2);
+  const Results<float> two = run<float>(p, l);
+  EXPECT_EQ(r.dx, two.dx);
+  EXPECT_EQ(r.dw, two.dw);
+  EXPECT_EQ(r.db, two.db);
 }
 
 }  // namespace

@@ -429,9 +429,11 @@ struct Plan {
   const FusedMlpLayout& l;
   std::vector<std::vector<T>> wt, w, bias;
   std::vector<std::vector<uint16_t>> wb, wbb;
+  const T* w_last = nullptr;  ///< the output layer's W as given, [dims[L], dims[L-1]]
 
   Plan(const FusedMlpLayout& layout, const FusedMlpParams<T>& p, bool backward) : l(layout) {
     const int L = l.n_layers();
+    w_last = L > 0 ? p.weight[static_cast<size_t>(L - 1)] : nullptr;
     NR_CHECK(static_cast<int>(p.weight.size()), ==, L);
     wt.resize(L);
     w.resize(L);
@@ -530,7 +532,8 @@ template <class T>
 Epi<T> activation_epilogue(const FusedMlpLayout& l) {
   Epi<T> e;
   if (l.activation == FusedActivation::Relu) e.kind = Epilogue::Relu;
-  if (l.activation == FusedActivation::LeakyRelu) e = {Epilogue::Leaky, static_cast<T>(l.slope), nullptr};
+  if (l.activation == FusedActivation::LeakyRelu)
+    e = {Epilogue::Leaky, static_cast<T>(l.slope), nullptr};
   return e;
 }
 /// The epilogue that multiplies by the hidden activation's derivative, read from the saved
@@ -539,7 +542,8 @@ template <class T>
 Epi<T> derivative_epilogue(const FusedMlpLayout& l, const T* h) {
   Epi<T> e;
   if (l.activation == FusedActivation::Relu) e = {Epilogue::ReluMask, T(0), h};
-  if (l.activation == FusedActivation::LeakyRelu) e = {Epilogue::LeakyMask, static_cast<T>(l.slope), h};
+  if (l.activation == FusedActivation::LeakyRelu)
+    e = {Epilogue::LeakyMask, static_cast<T>(l.slope), h};
   return e;
 }
 
@@ -592,6 +596,80 @@ void unpad_rows(const T* from, int64_t ld, int M, int d, T* to) {
   }
 }
 
+#if defined(__AVX512F__)
+/// Output layers this narrow take narrow_output_product() (AVX-512, float32).
+constexpr int kNarrowOut = 4;
+
+/// The sums of 16 vectors, lane r = the sum of p[r]'s lanes: a tree of 128-bit and element
+/// shuffles (46 instructions for 16 rows, where the row-major blocks would multiply 13 padding
+/// columns of a 3-wide output).
+inline __m512 sum_lanes16(const __m512 (&p)[16]) {
+  __m512 t[8], u[4], v[2];
+  for (int i = 0; i < 8; ++i)  // 128-bit lanes [p_i: 2 partials, p_i+8: 2]
+    t[i] = _mm512_add_ps(_mm512_maskz_shuffle_f32x4(0xffff, p[i], p[i + 8], 0x44),
+                         _mm512_maskz_shuffle_f32x4(0xffff, p[i], p[i + 8], 0xEE));
+  for (int i = 0; i < 4; ++i)  // 128-bit lanes p_i, p_i+8, p_i+4, p_i+12 (4 partials each)
+    u[i] = _mm512_add_ps(_mm512_maskz_shuffle_f32x4(0xffff, t[i], t[i + 4], 0x88),
+                         _mm512_maskz_shuffle_f32x4(0xffff, t[i], t[i + 4], 0xDD));
+  for (int i = 0; i < 2; ++i)  // per 128-bit lane: 2 partials of the rows of u_i, then of u_i+2
+    v[i] = _mm512_add_ps(_mm512_shuffle_ps(u[i], u[i + 2], 0x44),
+                         _mm512_shuffle_ps(u[i], u[i + 2], 0xEE));
+  const __m512 w =
+      _mm512_add_ps(_mm512_shuffle_ps(v[0], v[1], 0x88), _mm512_shuffle_ps(v[0], v[1], 0xDD));
+  // w holds rows 0 2 1 3 8 10 9 11 4 6 5 7 12 14 13 15. (The maskz forms with every lane set,
+  // here and above: the plain ones trip GCC 12's -Wmaybe-uninitialized in its own headers.)
+  const __m512i order = _mm512_set_epi32(15, 13, 14, 12, 7, 5, 6, 4, 11, 9, 10, 8, 3, 1, 2, 0);
+  return _mm512_maskz_permutexvar_ps(0xffff, order, w);
+}
+
+/// 16 rows (fewer: nb; the rest repeat the last row and are not stored) of
+/// narrow_output_product(), for K in (16 (NK - 1), 16 NK].
+template <int NK>
+void narrow_output_block(int nb, int K, const float* h, int64_t ldh, const float* W,
+                         const float* bias, int d, float* y) {
+  const auto tail = static_cast<__mmask16>(K % 16 ? (1u << (K % 16)) - 1 : 0xffff);
+  const float* rows[16];
+#pragma GCC unroll 16
+  for (int r = 0; r < 16; ++r) rows[r] = h + std::min(r, nb - 1) * ldh;
+  alignas(64) float sums[kNarrowOut][16];
+  for (int o = 0; o < d; ++o) {
+    __m512 w[NK];
+#pragma GCC unroll 8
+    for (int j = 0; j < NK; ++j)
+      w[j] = _mm512_maskz_loadu_ps(j + 1 < NK ? 0xffff : tail, W + o * K + 16 * j);
+    __m512 p[16];
+#pragma GCC unroll 16
+    for (int r = 0; r < 16; ++r) {
+      p[r] = _mm512_mul_ps(_mm512_maskz_loadu_ps(NK > 1 ? 0xffff : tail, rows[r]), w[0]);
+#pragma GCC unroll 8
+      for (int j = 1; j < NK; ++j)
+        p[r] = _mm512_fmadd_ps(
+            _mm512_maskz_loadu_ps(j + 1 < NK ? 0xffff : tail, rows[r] + 16 * j), w[j], p[r]);
+    }
+    __m512 sum = sum_lanes16(p);
+    if (bias) sum = _mm512_add_ps(sum, _mm512_set1_ps(bias[o]));
+    _mm512_store_ps(sums[o], sum);
+  }
+  for (int r = 0; r < nb; ++r)
+    for (int o = 0; o < d; ++o) y[r * d + o] = sums[o][r];
+}
+
+/// y[m * d + o] = bias[o] + sum_k h[m * ldh + k] W[o * K + k] for m < M, o < d <= kNarrowOut,
+/// 0 < K <= 128: per output, 16 rows' dot products (the output's weights held in registers),
+/// then their lanes summed by sum_lanes16().
+void narrow_output_product(int M, int K, const float* h, int64_t ldh, const float* W,
+                           const float* bias, int d, float* y) {
+  using Fn = void (*)(int, int, const float*, int64_t, const float*, const float*, int, float*);
+  static constexpr Fn kBlocks[8] = {&narrow_output_block<1>, &narrow_output_block<2>,
+                                    &narrow_output_block<3>, &narrow_output_block<4>,
+                                    &narrow_output_block<5>, &narrow_output_block<6>,
+                                    &narrow_output_block<7>, &narrow_output_block<8>};
+  const Fn block = kBlocks[(K + 15) / 16 - 1];
+  for (int r0 = 0; r0 < M; r0 += 16)
+    block(std::min(16, M - r0), K, h + r0 * ldh, ldh, W, bias, d, y + static_cast<int64_t>(r0) * d);
+}
+#endif
+
 template <class T>
 void forward_tile(const Plan<T>& P, const T* x, int64_t n, int64_t row0, int M, T* y, T* saved,
                   Scratch<T>& s) {
@@ -604,6 +682,15 @@ void forward_tile(const Plan<T>& P, const T* x, int64_t n, int64_t row0, int M, 
   for (int i = 0; i < L; ++i) {
     const int pout = l.padded[i + 1];
     const bool last = i + 1 == L;
+#if defined(__AVX512F__)
+    if constexpr (std::is_same_v<T, float>) {
+      if (last && l.dims[L] <= kNarrowOut && l.dims[i] <= 128 && !l.bf16) {
+        narrow_output_product(M, l.dims[i], h, ldh, P.w_last, l.bias ? P.bias[i].data() : nullptr,
+                              l.dims[L], y + row0 * l.dims[L]);
+        return;
+      }
+    }
+#endif
     T* z = last ? s.out.data()
            : saved ? saved + n * l.h_offset[i + 1] + row0 * pout
                    : (i % 2 ? s.h1 : s.h0).data();
@@ -695,7 +782,8 @@ void backward_tile(const Plan<T>& P, const GradLayout& G, const T* x, int64_t n,
         // The same products on rounded copies (the weights are rounded in the plan).
         for (int m = 0; m < M; ++m)
           for (int c = 0; c < out; ++c) s.rounded_dz[m * ldz + c] = round_to_bf16(dz[m * ldz + c]);
-        for (int64_t e = 0; e < static_cast<int64_t>(M) * pin; ++e) s.rounded[e] = round_to_bf16(h_in[e]);
+        for (int64_t e = 0; e < static_cast<int64_t>(M) * pin; ++e)
+          s.rounded[e] = round_to_bf16(h_in[e]);
         gemm<T>(out, pin, M, s.rounded_dz.data(), 1, ldz, s.rounded.data(), pin, grad + G.w[i], pin,
                 nullptr, true);
         if (want_dh)
@@ -708,7 +796,8 @@ void backward_tile(const Plan<T>& P, const GradLayout& G, const T* x, int64_t n,
     if (!done) {
       // dW_i += dz^T h_in: rows are outputs, the sum runs over the tile's samples.
       gemm<T>(out, pin, M, dz, 1, ldz, h_in, pin, grad + G.w[i], pin, nullptr, true);
-      if (want_dh) gemm<T>(M, pin, out, dz, ldz, 1, P.w[i].data(), pin, dh, pin, nullptr, false, deriv);
+      if (want_dh)
+        gemm<T>(M, pin, out, dz, ldz, 1, P.w[i].data(), pin, dh, pin, nullptr, false, deriv);
     }
     if (!want_dh) break;
     if (i == 0) {

@@ -117,20 +117,26 @@ TEST(FusedMlp, MatchesLibTorchInFloat64ForEveryActivationAndWidth) {
 }
 
 TEST(FusedMlp, Float32IsWithinRoundingOfTheFloat64Reference) {
+  // Narrow outputs (at most 4: their own AVX-512 product) after widths that are and are not
+  // multiples of 16, a single layer reading x directly (35 inputs), 1000 rows (not a multiple
+  // of 16).
   for (const std::string& act : kActivations)
-    for (int width : {32, 64, 128}) {
-      Pair p32 = make_pair(32, 3, config(act, width, 2), torch::kFloat32, 7);
-      Pair p64 = make_pair(32, 3, config(act, width, 2), torch::kFloat64, 7);
-      torch::Tensor x = torch::randn({1000, 32}, torch::kFloat64);
-      torch::Tensor w = torch::randn({1000, 3}, torch::kFloat64);
-      Result f = run(*p32.fused, x.to(torch::kFloat32), w.to(torch::kFloat32));
-      Result r = run(*p64.reference, x, w);
-      // Float32 rounding over sums of 1000 samples (weight gradients) and ~100 terms (values).
-      expect_results_close(f, r, 2e-5, format("{} width {}", act, width));
-      // LibTorch in float32 is no closer to float64 than the fused kernel.
-      Result t = run(*p32.reference, x.to(torch::kFloat32), w.to(torch::kFloat32));
-      expect_results_close(t, r, 2e-5, format("torch {} width {}", act, width));
-    }
+    for (int width : {24, 32, 64, 128})
+      for (auto [in, out, hidden] : {std::tuple{32, 3, 2}, std::tuple{35, 4, 1}, std::tuple{35, 1, 0},
+                                     std::tuple{7, 5, 1}}) {
+        Pair p32 = make_pair(in, out, config(act, width, hidden), torch::kFloat32, 7);
+        Pair p64 = make_pair(in, out, config(act, width, hidden), torch::kFloat64, 7);
+        torch::Tensor x = torch::randn({1000, in}, torch::kFloat64);
+        torch::Tensor w = torch::randn({1000, out}, torch::kFloat64);
+        Result f = run(*p32.fused, x.to(torch::kFloat32), w.to(torch::kFloat32));
+        Result r = run(*p64.reference, x, w);
+        // Float32 rounding over sums of 1000 samples (weight gradients) and ~100 terms (values).
+        const std::string what = format("{} width {} {}->{} x{}", act, width, in, out, hidden);
+        expect_results_close(f, r, 2e-5, what);
+        // LibTorch in float32 is no closer to float64 than the fused kernel.
+        Result t = run(*p32.reference, x.to(torch::kFloat32), w.to(torch::kFloat32));
+        expect_results_close(t, r, 2e-5, "torch " + what);
+      }
 }
 
 TEST(FusedMlp, GradientsMatchFiniteDifferences) {

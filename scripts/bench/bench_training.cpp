@@ -1,9 +1,11 @@
 #include "scripts/bench/bench_training.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "core/base/json.h"
 #include "core/base/log.h"
@@ -111,6 +113,10 @@ int run_training_bench(const TrainingBenchOptions& o) {
       for (int t : {1, 2}) {
         set_num_threads(t);
         rate[0][t] = mlp_samples_per_second("torch", width, train, o.batch, o.repetitions);
+        // After LibTorch's matrix products OpenBLAS's worker threads spin (sched_yield) for
+        // about 2^28 cycles before they sleep; a fused run in that window had one core of two
+        // (2 threads at width 32 measured 1.00x of 1 thread, 1.70x once the spinning was over).
+        if (t > 1) std::this_thread::sleep_for(std::chrono::milliseconds(400));
         rate[1][t] = mlp_samples_per_second("fused", width, train, o.batch, o.repetitions);
         rate[2][t] = mlp_samples_per_second("fused", width, train, o.batch, o.repetitions, "bf16");
         std::printf("  %5d %5s %7d | %9.3f %9.3f %5.2fx | %9.3f %5.2fx |", width, train ? "train" : "infer", t,

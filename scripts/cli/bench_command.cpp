@@ -79,6 +79,7 @@ int bench_training(const Args& args) {
   if (quick) o.checkpoints_s = {5, 10, 20};
   if (auto cfg = args.option("config")) o.image_fit_config = *cfg;
   o.skip_image_fit = args.flag("no-image-fit");
+  if (args.option("width")) o.widths = {parse_int_option(args, "width", 64, 1, 1024)};
   args.check_options_used();
   return run_training_bench(o);
 }
@@ -110,7 +111,7 @@ void register_bench_command(CommandRegistry& r) {
         "N] [--repetitions N]\n"
         "                              [--scene SPEC] [--embree-pathtracer BIN]\n"
         "       nrlab bench hashgrid [--quick] [--batch N] [--reference-batch N] [--repetitions N]\n"
-        "       nrlab bench training [--quick] [--batch N] [--config FILE] [--no-image-fit]\n\n"
+        "       nrlab bench training [--quick] [--batch N] [--width N] [--config FILE] [--no-image-fit]\n\n"
         "embree: ray throughput (Mrays/s) of primary (coherent) and incoherent (cosine bounce)\n"
         "rays through the single-ray and batched APIs, default and robust mode, with 1 and 2\n"
         "threads, on the Cornell box and on a procedural scene of at least --triangles\n"
@@ -139,13 +140,14 @@ void register_bench_command(CommandRegistry& r) {
         "training: MLP throughput (32 -> 3 hidden layers of width 32, 64 and 128 -> 3, ReLU,\n"
         "batch --batch (65536)) of LibTorch's layers and of the fused CPU MLP (float32 and\n"
         "bf16) side by side: forward + backward + Adam, and the forward alone, with 1 and 2\n"
-        "threads; the fused outputs' and gradients' error against float64; then image_fit\n"
+        "threads (--width N: that width alone); the fused outputs' and gradients' error against\n"
+        "float64; then image_fit\n"
         "(--config, default configs/methods/image_fit.yaml: 1024 x 1024 pattern with fine\n"
         "detail) on 2 threads: PSNR and SSIM after 30, 60 and 120 s of training (--quick: 5,\n"
         "10, 20 s).\n";
     c.value_options = {"size",           "repetitions", "triangles",         "spp",
                        "max-depth",      "scene",       "embree-pathtracer", "batch",
-                       "reference-batch", "config"};
+                       "reference-batch", "config",      "width"};
     c.run = run_bench;
     return c;
   });

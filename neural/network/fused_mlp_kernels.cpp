@@ -226,11 +226,29 @@ BlockFn<T> pick(int mr, int nv) {
   }
 }
 
+/// Memory to bring into L1 a few lines at a time, before each register block of a product: in
+/// the backward pass, the next tile's saved activations (written a whole forward pass ago, so
+/// they come from DRAM). 16 lines per block measured 4-6% faster training than none at width
+/// 64 (1 thread, batch 65536); all of a tile's lines at once gained nothing.
+struct Prefetch {
+  static constexpr int kLinesPerBlock = 16;
+  const char* p = nullptr;
+  int64_t lines = 0;
+  Prefetch() = default;
+  Prefetch(const void* begin, int64_t bytes)
+      : p(static_cast<const char*>(begin)), lines((bytes + 63) / 64) {}
+  void step() {
+    for (int i = 0; i < kLinesPerBlock && lines > 0; ++i, --lines, p += 64)
+      __builtin_prefetch(p, 0, 3);
+  }
+};
+
 /// C[M, ncols] (=|+=) A(M x K) * B[K, ncols] (+ bias), then the epilogue: ncols a multiple of
-/// the lane count.
+/// the lane count. `prefetch` (if not null) advances before every block.
 template <class T>
 void gemm(int M, int ncols, int K, const T* A, int64_t a_rs, int64_t a_cs, const T* B,
-          int64_t ldb, T* C, int64_t ldc, const T* bias, bool accumulate, const Epi<T>& epi = {}) {
+          int64_t ldb, T* C, int64_t ldc, const T* bias, bool accumulate, const Epi<T>& epi = {},
+          Prefetch* prefetch = nullptr) {
   constexpr int L = kLanes<T>;
   for (int c0 = 0; c0 < ncols; c0 += kMaxNv * L) {
     const int nv = std::min(kMaxNv, (ncols - c0) / L);
@@ -239,6 +257,7 @@ void gemm(int M, int ncols, int K, const T* A, int64_t a_rs, int64_t a_cs, const
     for (int r0 = 0; r0 < M; r0 += rows) {
       const int mr = std::min(rows, M - r0);
       if (epi.mask) e.mask = epi.mask + r0 * ldc + c0;
+      if (prefetch) prefetch->step();
       pick<T>(mr, nv)(K, A + r0 * a_rs, a_rs, a_cs, B + c0, ldb, C + r0 * ldc + c0, ldc,
                       bias ? bias + c0 : nullptr, accumulate, e);
     }
@@ -302,7 +321,7 @@ BlockBf16Fn pick_bf16(int mr, int nv) {
 /// of 16, B rows ldb bf16 apart.
 void gemm_bf16(int M, int ncols, int KP, const uint32_t* A, int64_t a_rs, int64_t a_cs,
                const uint16_t* B, int64_t ldb, float* C, int64_t ldc, const float* bias,
-               bool accumulate, const Epi<float>& epi = {}) {
+               bool accumulate, const Epi<float>& epi = {}, Prefetch* prefetch = nullptr) {
   for (int c0 = 0; c0 < ncols; c0 += kMaxNv * 16) {
     const int nv = std::min(kMaxNv, (ncols - c0) / 16);
     const int rows = block_rows(nv);
@@ -310,6 +329,7 @@ void gemm_bf16(int M, int ncols, int KP, const uint32_t* A, int64_t a_rs, int64_
     for (int r0 = 0; r0 < M; r0 += rows) {
       const int mr = std::min(rows, M - r0);
       if (epi.mask) e.mask = epi.mask + r0 * ldc + c0;
+      if (prefetch) prefetch->step();
       pick_bf16(mr, nv)(KP, A + r0 * a_rs, a_rs, a_cs, B + 2 * c0, ldb, C + r0 * ldc + c0, ldc,
                         bias ? bias + c0 : nullptr, accumulate, e);
     }
@@ -551,7 +571,7 @@ Epi<T> derivative_epilogue(const FusedMlpLayout& l, const T* h) {
 /// with bf16 inputs and weights when the layout says so.
 template <class T>
 void layer_product(const Plan<T>& P, int i, int M, const T* h, int64_t ldh, T* z, Scratch<T>& s,
-                   const Epi<T>& epi) {
+                   const Epi<T>& epi, Prefetch* prefetch) {
   const FusedMlpLayout& l = P.l;
   const int K = l.dims[i], pout = l.padded[i + 1];
   const T* bias = l.bias ? P.bias[i].data() : nullptr;
@@ -561,16 +581,17 @@ void layer_product(const Plan<T>& P, int i, int M, const T* h, int64_t ldh, T* z
       const int pairs = (K + 1) / 2;  // an odd K gets a zero term
       bf16_rows(h, ldh, M, K, s.a16.data());
       gemm_bf16(M, pout, pairs, reinterpret_cast<const uint32_t*>(s.a16.data()), pairs, 1,
-                P.wb[i].data(), 2 * pout, z, pout, bias, false, epi);
+                P.wb[i].data(), 2 * pout, z, pout, bias, false, epi, prefetch);
 #else
       for (int m = 0; m < M; ++m)
         for (int k = 0; k < K; ++k) s.rounded[static_cast<size_t>(m) * K + k] = round_to_bf16(h[m * ldh + k]);
-      gemm<T>(M, pout, K, s.rounded.data(), K, 1, P.wt[i].data(), pout, z, pout, bias, false, epi);
+      gemm<T>(M, pout, K, s.rounded.data(), K, 1, P.wt[i].data(), pout, z, pout, bias, false, epi,
+              prefetch);
 #endif
       return;
     }
   }
-  gemm<T>(M, pout, K, h, ldh, 1, P.wt[i].data(), pout, z, pout, bias, false, epi);
+  gemm<T>(M, pout, K, h, ldh, 1, P.wt[i].data(), pout, z, pout, bias, false, epi, prefetch);
 }
 
 /// Copies rows [row0, row0 + M) of x into the padded input tile (padding stays zero).
@@ -694,7 +715,12 @@ void forward_tile(const Plan<T>& P, const T* x, int64_t n, int64_t row0, int M, 
     T* z = last ? s.out.data()
            : saved ? saved + n * l.h_offset[i + 1] + row0 * pout
                    : (i % 2 ? s.h1 : s.h0).data();
-    layer_product(P, i, M, h, ldh, z, s, last ? Epi<T>{} : act);
+    // The next tile's x while the first layer's product runs (x comes from memory).
+    Prefetch next;
+    if (i == 0 && row0 + M < n)
+      next = Prefetch(x + (row0 + M) * l.dims[0],
+                      std::min<int64_t>(M, n - row0 - M) * l.dims[0] * int64_t(sizeof(T)));
+    layer_product(P, i, M, h, ldh, z, s, last ? Epi<T>{} : act, &next);
     if (last) break;
     T* z_keep = saved && needs_z(l) ? saved + n * l.z_offset[i + 1] + row0 * pout : nullptr;
     if (act.kind == Epilogue::None) activate(l, z, z_keep, static_cast<int64_t>(M) * pout);
@@ -757,6 +783,13 @@ void backward_tile(const Plan<T>& P, const GradLayout& G, const T* x, int64_t n,
   for (int i = L - 1; i >= 0; --i) {
     const int out = l.dims[i + 1], pin = l.padded[i];
     const T* h_in = i == 0 ? x_in : saved + n * l.h_offset[i] + row0 * pin;
+    // The next tile's input of this layer, while this layer's products run.
+    Prefetch next;
+    if (row0 + M < n) {
+      const int64_t rows = std::min<int64_t>(M, n - row0 - M);
+      next = i > 0 ? Prefetch(h_in + static_cast<int64_t>(M) * pin, rows * pin * int64_t(sizeof(T)))
+                   : Prefetch(x + (row0 + M) * l.dims[0], rows * l.dims[0] * int64_t(sizeof(T)));
+    }
     T* dh = (i % 2 ? s.h1 : s.h0).data();
     const bool want_dh = i > 0 || dx;
     // dh_i = dz W_i, times the activation's derivative (but for layer 0: that is dx).
@@ -772,11 +805,11 @@ void backward_tile(const Plan<T>& P, const GradLayout& G, const T* x, int64_t n,
         bf16_row_pairs(dz, ldz, M, out, s.dz_pairs.data(), 2 * out);
         bf16_row_pairs(h_in, pin, M, pin, s.h_pairs.data(), 2 * pin);
         gemm_bf16(out, pin, sample_pairs, reinterpret_cast<const uint32_t*>(s.dz_pairs.data()), 1,
-                  out, s.h_pairs.data(), 2 * pin, grad + G.w[i], pin, nullptr, true);
+                  out, s.h_pairs.data(), 2 * pin, grad + G.w[i], pin, nullptr, true, {}, &next);
         if (want_dh) {
           bf16_rows(dz, ldz, M, out, s.a16.data());
           gemm_bf16(M, pin, out_pairs, reinterpret_cast<const uint32_t*>(s.a16.data()), out_pairs,
-                    1, P.wbb[i].data(), 2 * pin, dh, pin, nullptr, false, deriv);
+                    1, P.wbb[i].data(), 2 * pin, dh, pin, nullptr, false, deriv, &next);
         }
 #else
         // The same products on rounded copies (the weights are rounded in the plan).
@@ -785,19 +818,19 @@ void backward_tile(const Plan<T>& P, const GradLayout& G, const T* x, int64_t n,
         for (int64_t e = 0; e < static_cast<int64_t>(M) * pin; ++e)
           s.rounded[e] = round_to_bf16(h_in[e]);
         gemm<T>(out, pin, M, s.rounded_dz.data(), 1, ldz, s.rounded.data(), pin, grad + G.w[i], pin,
-                nullptr, true);
+                nullptr, true, {}, &next);
         if (want_dh)
           gemm<T>(M, pin, out, s.rounded_dz.data(), ldz, 1, P.w[i].data(), pin, dh, pin, nullptr,
-                  false, deriv);
+                  false, deriv, &next);
 #endif
         done = true;
       }
     }
     if (!done) {
       // dW_i += dz^T h_in: rows are outputs, the sum runs over the tile's samples.
-      gemm<T>(out, pin, M, dz, 1, ldz, h_in, pin, grad + G.w[i], pin, nullptr, true);
+      gemm<T>(out, pin, M, dz, 1, ldz, h_in, pin, grad + G.w[i], pin, nullptr, true, {}, &next);
       if (want_dh)
-        gemm<T>(M, pin, out, dz, ldz, 1, P.w[i].data(), pin, dh, pin, nullptr, false, deriv);
+        gemm<T>(M, pin, out, dz, ldz, 1, P.w[i].data(), pin, dh, pin, nullptr, false, deriv, &next);
     }
     if (!want_dh) break;
     if (i == 0) {

@@ -57,13 +57,14 @@ double mlp_samples_per_second(const std::string& implementation, int width, bool
   return static_cast<double>(batch) / best;
 }
 
-/// An MLP's error in float32 (`implementation` fused or torch) against the same MLP in float64 (LibTorch layers), on 65536 inputs
-/// U(0, 1): RMS and max of |y - y64| relative to the RMS of y64, and the RMS of the parameter
-/// gradients' error (of sum(y * w), w ~ N(0, 1)) relative to the RMS of the float64 gradients.
-struct FusedError {
+/// An MLP's error in float32 (`implementation` fused or torch) against the same MLP in float64
+/// (LibTorch layers), on 65536 inputs U(0, 1): RMS and max of |y - y64| relative to the RMS of
+/// y64, and the RMS of the parameter gradients' error (of sum(y * w), w ~ N(0, 1)) relative to
+/// the RMS of the float64 gradients.
+struct MlpError {
   double rms = 0, max = 0, grad_rms = 0;
 };
-FusedError fused_error(int width, const std::string& implementation, const std::string& precision) {
+MlpError mlp_error(int width, const std::string& implementation, const std::string& precision) {
   torch::manual_seed(static_cast<uint64_t>(width));
   Config net = Config::parse(format("width: {}\nn_hidden_layers: 3\nactivation: relu\n"
                                     "implementation: {}\nprecision: {}\n", width, implementation, precision),
@@ -134,8 +135,8 @@ int run_training_bench(const TrainingBenchOptions& o) {
   std::printf("  %5s | %10s | %10s %10s %10s | %10s %10s %10s\n", "width", "torch grad", "f32 rms", "f32 max",
               "f32 grad", "bf16 rms", "bf16 max", "bf16 grad");
   for (int width : o.widths) {
-    const FusedError t = fused_error(width, "torch", "float32");
-    const FusedError f = fused_error(width, "fused", "float32"), b = fused_error(width, "fused", "bf16");
+    const MlpError t = mlp_error(width, "torch", "float32");
+    const MlpError f = mlp_error(width, "fused", "float32"), b = mlp_error(width, "fused", "bf16");
     std::printf("  %5d | %10.2e | %10.2e %10.2e %10.2e | %10.2e %10.2e %10.2e\n", width, t.grad_rms, f.rms, f.max,
                 f.grad_rms, b.rms, b.max, b.grad_rms);
   }

@@ -119,44 +119,36 @@ struct Epi {
   const T* mask = nullptr;  ///< rows ldc apart, as C
 };
 
+/// acc[r][j] = f(acc[r][j], r, j) over a block's accumulators, unrolled.
+template <int MR, int NV, class V, class F>
+inline void for_each_accumulator(V (&acc)[MR][NV], F f) {
+#pragma GCC unroll 16
+  for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 8
+    for (int j = 0; j < NV; ++j) acc[r][j] = f(acc[r][j], r, j);
+}
+
 /// Applies the epilogue to a block's accumulators (row r, vector j of C at r * ldc + j lanes).
 template <class T, int MR, int NV, class V>
 inline void apply_epilogue(V (&acc)[MR][NV], const Epi<T>& epi, int64_t ldc) {
   constexpr int L = kLanes<T>;
   const V zero{};
   const V slope = zero + epi.slope;
+  auto mask = [&](int r, int j) { return load<T>(epi.mask + r * ldc + j * L); };
   switch (epi.kind) {
     case Epilogue::None:
       return;
     case Epilogue::Relu:  // as activate(): `v < 0 ? 0 : v` keeps NaN
-#pragma GCC unroll 16
-      for (int r = 0; r < MR; ++r)
-#pragma GCC unroll 8
-        for (int j = 0; j < NV; ++j) acc[r][j] = acc[r][j] < zero ? zero : acc[r][j];
+      for_each_accumulator(acc, [&](V v, int, int) { return v < zero ? zero : v; });
       return;
     case Epilogue::Leaky:
-#pragma GCC unroll 16
-      for (int r = 0; r < MR; ++r)
-#pragma GCC unroll 8
-        for (int j = 0; j < NV; ++j) acc[r][j] = acc[r][j] > zero ? acc[r][j] : acc[r][j] * slope;
+      for_each_accumulator(acc, [&](V v, int, int) { return v > zero ? v : v * slope; });
       return;
     case Epilogue::ReluMask:
-#pragma GCC unroll 16
-      for (int r = 0; r < MR; ++r)
-#pragma GCC unroll 8
-        for (int j = 0; j < NV; ++j) {
-          const V h = load<T>(epi.mask + r * ldc + j * L);
-          acc[r][j] = h > zero ? acc[r][j] : zero;
-        }
+      for_each_accumulator(acc, [&](V v, int r, int j) { return mask(r, j) > zero ? v : zero; });
       return;
     case Epilogue::LeakyMask:
-#pragma GCC unroll 16
-      for (int r = 0; r < MR; ++r)
-#pragma GCC unroll 8
-        for (int j = 0; j < NV; ++j) {
-          const V h = load<T>(epi.mask + r * ldc + j * L);
-          acc[r][j] = h > zero ? acc[r][j] : acc[r][j] * slope;
-        }
+      for_each_accumulator(acc, [&](V v, int r, int j) { return mask(r, j) > zero ? v : v * slope; });
       return;
   }
 }

@@ -6,8 +6,11 @@
 //    both plain loops over the block that the compiler vectorizes, (3) the gathers.
 //  - Backward: one parallel task per level (largest tables first, for load balance). A level's
 //    table gradient is therefore written by one thread, in point order: no races, no per-thread
-//    copies of the table, and the same bits for any thread count. dL/dx sums over levels, so
-//    each thread accumulates into its own [n, D] buffer, reduced at the end.
+//    copies of the table, and the same bits for any thread count. dL/dx sums over levels: a
+//    second pass splits the points into chunks, as the forward does, and each chunk adds its
+//    levels in order 0, 1, ..., so dL/dx too is the same for any thread count and any
+//    assignment of tasks to threads (per-thread sums reduced in thread order were not: tasks
+//    are handed out dynamically, so the order of the terms changed from run to run).
 //  - The float32 forward of the fast-path (D, F) pairs runs hashgrid_forward_avx512.cpp instead
 //    where the CPU has AVX-512 (runtime dispatch); forward_impl stays the portable path.
 // Kernels are templates over the scalar type, the dimension and the features per level; 0 means
@@ -32,7 +35,6 @@ namespace {
 constexpr int kBlock = 64;        // points per inner block (arrays below live on the stack)
 constexpr int64_t kChunk = 2048;  // points per forward task: one level's reads share cache
 constexpr int64_t kSimdChunk = 8192;  // points per task of the AVX-512 forward (forward_simd)
-constexpr int64_t kReduceGrain = 16384;
 constexpr int kMaxFeatures = 8;
 constexpr int kPrefetchDistance = 8;  // points ahead, for levels whose table exceeds the L2
 constexpr size_t kPrefetchBytes = size_t(512) << 10;
@@ -230,9 +232,12 @@ std::vector<int> level_order(const HashGridLayout& layout) {
   return order;
 }
 
+/// Level l's part of the backward for points [begin, end): the table gradient (grad_table,
+/// which must then cover all n points: its level is zeroed first) or the input gradient's term
+/// (added to grad_x). xs is [D, n], dy_level the level's [n, F] rows.
 template <class T, int kD, int kF>
-void backward_level(const HashGridLayout& layout, int l, const T* xs, int64_t n, const T* table,
-                    const T* dy_level, T* grad_table, T* grad_x) {
+void backward_level(const HashGridLayout& layout, int l, const T* xs, int64_t n, int64_t begin,
+                    int64_t end, const T* table, const T* dy_level, T* grad_table, T* grad_x) {
   const int D = kD ? kD : layout.n_dims;
   const int F = kF ? kF : layout.n_features;
   const int n_corners = 1 << D;
@@ -242,8 +247,8 @@ void backward_level(const HashGridLayout& layout, int l, const T* xs, int64_t n,
   if (level_grad) std::memset(level_grad, 0, size_t(lv.size) * F * sizeof(T));
   const bool prefetch = size_t(lv.size) * F * sizeof(T) > kPrefetchBytes;
   Block<T, kD> b;
-  for (int64_t i0 = 0; i0 < n; i0 += kBlock) {
-    const int nb = static_cast<int>(std::min<int64_t>(kBlock, n - i0));
+  for (int64_t i0 = begin; i0 < end; i0 += kBlock) {
+    const int nb = static_cast<int>(std::min<int64_t>(kBlock, end - i0));
     setup_block<T, kD>(lv, D, layout.interpolation, layout.hashmap_size, xs + i0, n, nb,
                        grad_x != nullptr, b);
     const T* __restrict g_rows = dy_level + i0 * F;
@@ -294,13 +299,7 @@ template <class T, int kD, int kF>
 void backward_impl(const HashGridLayout& layout, const T* x, int64_t n, const T* table, const T* dy,
                    T* grad_table, T* grad_x) {
   const int D = layout.n_dims;
-  const int n_threads = std::max(1, num_threads());
-  // Thread 0 accumulates dL/dx in place; the others into zeroed buffers of their own.
-  std::vector<HugePageArray<T>> partial;
-  if (grad_x) {
-    std::fill(grad_x, grad_x + n * D, T(0));
-    partial.resize(static_cast<size_t>(n_threads - 1));
-  }
+  if (grad_x) std::fill(grad_x, grad_x + n * D, T(0));
   // Coordinates by dimension ([D, n]) and dL/dy by level ([L, n, F]), shared by the levels'
   // tasks: a level then reads contiguous memory instead of 8 bytes of every 128-byte row of dy
   // (which cost one cache line per point and level).
@@ -314,35 +313,24 @@ void backward_impl(const HashGridLayout& layout, const T* x, int64_t n, const T*
       for (int l = 0; l < L; ++l)
         for (int f = 0; f < F; ++f) dy_levels.data()[(l * n + i) * F + f] = dy[(i * L + l) * F + f];
   });
-  const std::vector<int> order = level_order(layout);
-  parallel_for(layout.n_levels(), 1, [&](int64_t begin, int64_t end, int tid) {
-    T* gx = nullptr;
-    if (grad_x) {
-      if (tid == 0) {
-        gx = grad_x;
-      } else {
-        auto& buffer = partial[static_cast<size_t>(tid - 1)];
-        if (buffer.empty()) {
-          buffer = HugePageArray<T>(static_cast<size_t>(n * D));
-          std::fill(buffer.data(), buffer.data() + n * D, T(0));
-        }
-        gx = buffer.data();
+  if (grad_table) {
+    const std::vector<int> order = level_order(layout);
+    parallel_for(L, 1, [&](int64_t begin, int64_t end, int) {
+      for (int64_t j = begin; j < end; ++j) {
+        const int l = order[static_cast<size_t>(j)];
+        backward_level<T, kD, kF>(layout, l, xs.data(), n, 0, n, table,
+                                  dy_levels.data() + l * n * F, grad_table, nullptr);
       }
-    }
-    for (int64_t j = begin; j < end; ++j) {
-      const int l = order[static_cast<size_t>(j)];
-      backward_level<T, kD, kF>(layout, l, xs.data(), n, table, dy_levels.data() + l * n * F,
-                                grad_table, gx);
-    }
-  });
-  // Reduce the per-thread dL/dx in thread order.
+    });
+  }
   if (grad_x) {
-    parallel_for(n * D, kReduceGrain, [&](int64_t begin, int64_t end, int) {
-      for (const auto& buffer : partial) {
-        if (buffer.empty()) continue;
-        const T* __restrict src = buffer.data();
-        for (int64_t i = begin; i < end; ++i) grad_x[i] += src[i];
-      }
+    // Large chunks (a few per thread): a chunk reads every level's table once, and tables
+    // past the L2 are read again by each chunk. Any chunking gives the same bits.
+    const int64_t grain = std::max<int64_t>(kChunk, (n + 4 * num_threads() - 1) / (4 * num_threads()));
+    parallel_for(n, grain, [&](int64_t begin, int64_t end, int) {
+      for (int l = 0; l < L; ++l)
+        backward_level<T, kD, kF>(layout, l, xs.data(), n, begin, end, table,
+                                  dy_levels.data() + l * n * F, nullptr, grad_x);
     });
   }
 }

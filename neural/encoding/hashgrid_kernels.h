@@ -88,9 +88,9 @@ void hashgrid_forward(const HashGridLayout& layout, const double* x, int64_t n, 
 /// Backward pass. dy: [n, L * F] (gradient of the loss with respect to `out`). When
 /// `grad_table` is not null it receives dL/dtable ([n_entries, F], overwritten, not
 /// accumulated); when `grad_x` is not null it receives dL/dx ([n, n_dims], overwritten).
-/// The table gradient is computed level by level, each level by one thread in point order, so
-/// it is bit-identical for any thread count; dL/dx sums per-thread partial sums (bit-identical
-/// run to run with one thread, equal within rounding otherwise).
+/// The table gradient is computed level by level, each level by one thread in point order;
+/// dL/dx point by point, each point's levels in order. Both are bit-identical for any thread
+/// count and any assignment of tasks to threads.
 void hashgrid_backward(const HashGridLayout& layout, const float* x, int64_t n, const float* table,
                        const float* dy, float* grad_table, float* grad_x);
 void hashgrid_backward(const HashGridLayout& layout, const double* x, int64_t n,

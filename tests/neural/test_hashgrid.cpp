@@ -506,7 +506,7 @@ TEST(HashGrid, NanInputGivesNanOnlyForItsPoint) {
 
 // --- Determinism and threads ----------------------------------------------------------------
 
-TEST(HashGrid, OneThreadIsBitIdenticalAndTwoThreadsAgree) {
+TEST(HashGrid, TheSameBitsForAnyThreadCount) {
   Case c{3, 2, 16, 14, 16, 1.5f, HashGridInterpolation::Linear};
   auto h = holder_for(c);
   torch::Tensor x = test_points(5000, 3);
@@ -518,14 +518,17 @@ TEST(HashGrid, OneThreadIsBitIdenticalAndTwoThreadsAgree) {
   EXPECT_TRUE(torch::equal(a.y, b.y));
   EXPECT_TRUE(torch::equal(a.dx, b.dx));
   EXPECT_TRUE(torch::equal(a.dtable, b.dtable));
+  // Nothing depends on the thread count or on which thread takes which task (tasks are handed
+  // out dynamically, so repeated runs on 2 threads assign them differently).
   set_num_threads(2);
-  Grads t = run_fused(h, x, table, dy);
+  for (int run = 0; run < 20; ++run) {
+    SCOPED_TRACE(run);
+    Grads t = run_fused(h, x, table, dy);
+    EXPECT_TRUE(torch::equal(a.y, t.y));
+    EXPECT_TRUE(torch::equal(a.dtable, t.dtable));
+    EXPECT_TRUE(torch::equal(a.dx, t.dx));
+  }
   set_num_threads(saved);
-  // Forward and table gradient do not depend on the thread count at all; dL/dx sums per-thread
-  // partial sums over levels in another order.
-  EXPECT_TRUE(torch::equal(a.y, t.y));
-  EXPECT_TRUE(torch::equal(a.dtable, t.dtable));
-  expect_close(t.dx, a.dx, 1e-5, 1e-6, "2 threads vs 1");
 }
 
 TEST(HashGrid, GradientsOnlyWhereRequired) {

@@ -6,6 +6,8 @@ find_package(embree 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# OpenCV's camera models (undistortion of COLMAP cameras' points) in nrlab_datasets.
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 # OpenImageIO's CMake package needs openimageio-tools (it references /usr/bin/iconvert).
 find_package(OpenImageIO REQUIRED)
 find_package(Torch REQUIRED)

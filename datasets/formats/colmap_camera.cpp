@@ -109,9 +109,13 @@ Eigen::Vector3d ColmapImage::to_camera(const Eigen::Vector3d& p_world) const {
   return camera_from_world_rotation * p_world + camera_from_world_translation;
 }
 
-Transform world_from_camera_gl(const ColmapImage& image) {
+Eigen::Matrix3d gl_rotation(const ColmapImage& image) {
   // world_from_camera_cv = [R^T | -R^T t]; OpenGL axes: its columns y and z negated.
-  const Eigen::Matrix3d r = image.camera_from_world_rotation.toRotationMatrix().transpose() * kFlipYz;
+  return image.camera_from_world_rotation.toRotationMatrix().transpose() * kFlipYz;
+}
+
+Transform world_from_camera_gl(const ColmapImage& image) {
+  const Eigen::Matrix3d r = gl_rotation(image);
   const Eigen::Vector3d c = image.centre();
   std::array<float, 16> v{};
   for (int i = 0; i < 3; ++i) {
@@ -145,33 +149,47 @@ double reprojection_error(const ColmapModel& model, const ColmapPoint& point,
   return (projected - im.xys.at(element.point2d_index)).norm();
 }
 
+Eigen::Vector3d optical_axes_focus(const std::vector<Eigen::Vector3d>& origins,
+                                   const std::vector<Eigen::Vector3d>& directions, double* spread) {
+  NR_CHECK(origins.size(), ==, directions.size());
+  NR_CHECK_MSG(!origins.empty(), "optical_axes_focus: no cameras");
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < origins.size(); ++i) {
+    const Eigen::Vector3d d = directions[i].normalized();
+    const Eigen::Matrix3d p = Eigen::Matrix3d::Identity() - d * d.transpose();
+    a += p;
+    b += p * origins[i];
+  }
+  if (spread)
+    *spread = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(a).eigenvalues()[0] / static_cast<double>(origins.size());
+  return a.ldlt().solve(b);
+}
+
 SceneNormalization normalize_scene(const ColmapModel& model) {
   NR_CHECK_MSG(!model.images.empty(), "normalize_scene: the model has no images");
   SceneNormalization n;
-  // The point nearest every optical axis in the least-squares sense: sum over cameras of
-  // (I - d d^T) (c - o) = 0. Well-posed when the axes point in different directions (an
-  // object capture); the smallest eigenvalue of sum (I - d d^T) measures that.
-  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> origins, directions;
   for (const auto& [id, im] : model.images) {
-    const Eigen::Vector3d o = im.centre();
-    const Eigen::Vector3d d = (im.camera_from_world_rotation.conjugate() * Eigen::Vector3d::UnitZ()).normalized();
-    const Eigen::Matrix3d p = Eigen::Matrix3d::Identity() - d * d.transpose();
-    a += p;
-    b += p * o;
+    origins.push_back(im.centre());
+    directions.push_back(im.camera_from_world_rotation.conjugate() * Eigen::Vector3d::UnitZ());
   }
-  const double spread = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(a).eigenvalues()[0] /
-                        static_cast<double>(model.images.size());
+  double spread = 0;
+  const Eigen::Vector3d focus = optical_axes_focus(origins, directions, &spread);
   // 0.1: optical axes spread over more than about +-20 degrees in every direction.
-  if (spread > 0.1 || model.points.size() < 16) {
-    n.centre = a.ldlt().solve(b);
+  if (spread > 0.1) {
+    n.centre = focus;
     n.centre_from = "camera axes";
-  } else {
+  } else if (model.points.size() >= 16) {
     std::vector<double> xs[3];
     for (const auto& [id, p] : model.points)
       for (int d = 0; d < 3; ++d) xs[d].push_back(p.xyz[d]);
     for (int d = 0; d < 3; ++d) n.centre[d] = percentile(xs[d], 0.5);
     n.centre_from = "points";
+  } else {
+    n.centre = Eigen::Vector3d::Zero();
+    for (const auto& o : origins) n.centre += o / static_cast<double>(origins.size());
+    n.centre_from = "cameras";
   }
   std::vector<double> camera_distance;
   for (const auto& [id, im] : model.images) camera_distance.push_back((im.centre() - n.centre).norm());

@@ -116,6 +116,8 @@ void write_colmap_model_binary(const ColmapModel& model, const std::filesystem::
 
 /// The framework's world_from_camera (OpenGL axes) of a COLMAP image.
 Transform world_from_camera_gl(const ColmapImage& image);
+/// Its rotation in double precision: camera axes (OpenGL) in world space, as columns.
+Eigen::Matrix3d gl_rotation(const ColmapImage& image);
 /// The inverse: COLMAP's camera_from_world rotation and translation of a framework camera
 /// (world_from_camera in OpenGL axes, rigid; InternalError otherwise).
 void set_camera_from_world(const Transform& world_from_camera, ColmapImage& image);
@@ -125,13 +127,22 @@ void set_camera_from_world(const Transform& world_from_camera, ColmapImage& imag
 double reprojection_error(const ColmapModel& model, const ColmapPoint& point,
                           const ColmapPoint::TrackElement& element);
 
+/// The point nearest every camera's optical axis (origins o_i, unit directions d_i) in the
+/// least-squares sense: sum (I - d d^T)(p - o) = 0. `spread` (if given) receives the smallest
+/// eigenvalue of the mean of (I - d d^T): near 0 when the axes are close to parallel (a
+/// forward-facing capture, no meeting point), up to 2/3 for axes from every direction.
+Eigen::Vector3d optical_axes_focus(const std::vector<Eigen::Vector3d>& origins,
+                                   const std::vector<Eigen::Vector3d>& directions,
+                                   double* spread = nullptr);
+
 /// Where a model's scene goes in the framework's box: p_box = scale * (p_world - centre).
 struct SceneNormalization {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   double scale = 1;
   /// How the centre was found: "camera axes" (the point nearest every camera's optical axis:
-  /// cameras looking inwards at an object) or "points" (the median of the 3D points, when the
-  /// axes are close to parallel, as in a forward-facing capture).
+  /// cameras looking inwards at an object), "points" (the median of the 3D points, when the
+  /// axes are close to parallel, as in a forward-facing capture) or "cameras" (their mean,
+  /// for parallel axes and fewer than 16 points).
   std::string centre_from;
   double camera_radius = 0;  ///< median camera distance from the centre, after scaling
 };

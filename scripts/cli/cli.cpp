@@ -114,6 +114,7 @@ const CommandRegistry& commands() {
     register_train_command(r);
     register_sweep_command(r);
     register_dataset_command(r);
+    register_colmap_command(r);
     return r;
   }();
   return registry;

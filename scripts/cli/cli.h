@@ -80,5 +80,6 @@ void register_bench_command(CommandRegistry& r);
 void register_train_command(CommandRegistry& r);
 void register_sweep_command(CommandRegistry& r);  // sweep and report
 void register_dataset_command(CommandRegistry& r);
+void register_colmap_command(CommandRegistry& r);
 
 }  // namespace nrlab::cli

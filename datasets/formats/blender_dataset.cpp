@@ -93,6 +93,35 @@ fs::path find_image(const fs::path& dir, const std::string& file_path, const std
 
 }  // namespace
 
+void load_frame_pixels(DatasetFrame& fr, const LoadOptions& options, int width, int height,
+                       const std::string& where) {
+  ReadOptions ro;
+  ro.ldr_encoding = LdrEncoding::Raw;  // display values, as NeRF trains and evaluates on
+  Image img = read_image(fr.image_path, ro);
+  if (!img.all_finite()) throw InputError(fr.image_path.string(), "the image holds NaN or Inf values");
+  if (image_format_for_path(fr.image_path) == ImageFormat::Exr) {
+    // Linear EXR to display values, like the PNGs (alpha stays as it is).
+    for (int y = 0; y < img.height(); ++y)
+      for (int x = 0; x < img.width(); ++x)
+        for (int c = 0; c < std::min(3, img.channels()); ++c) img.at(x, y, c) = linear_to_srgb(img.at(x, y, c));
+  }
+  if ((width && img.width() != width) || (height && img.height() != height))
+    throw InputError(where, format("image '{}' is {}x{} but the cameras say {}x{}", fr.image_path.string(),
+                                   img.width(), img.height(), width, height));
+  const int w = img.width(), h = img.height();
+  fr.rgb = Image(w, h, 3);
+  const bool has_alpha = img.channels() == 4 || img.channels() == 2;
+  if (has_alpha) fr.alpha = Image(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const Rgb c = img.rgb(x, y);
+      const float a = has_alpha ? std::clamp(img.at(x, y, img.channels() - 1), 0.f, 1.f) : 1.f;
+      if (has_alpha) fr.alpha.at(x, y, 0) = a;
+      for (int ch = 0; ch < 3; ++ch)
+        fr.rgb.at(x, y, ch) = std::clamp(c[ch], 0.f, 1.f) * a + options.background[ch] * (1 - a);
+    }
+}
+
 MultiViewSplit load_blender_split(const fs::path& root, const std::string& split,
                                   const LoadOptions& options) {
   MultiViewSplit out;
@@ -140,38 +169,10 @@ MultiViewSplit load_blender_split(const fs::path& root, const std::string& split
       std::tie(img_w, img_h) = read_image_size(fr.image_path);
     }
     if (options.load_images) {
-      ReadOptions ro;
-      ro.ldr_encoding = LdrEncoding::Raw;  // display values, as NeRF trains and evaluates on
-      Image img = read_image(fr.image_path, ro);
-      if (!img.all_finite())
-        throw InputError(fr.image_path.string(), "the image holds NaN or Inf values");
-      if (image_format_for_path(fr.image_path) == ImageFormat::Exr) {
-        // Linear EXR to display values, like the PNGs (alpha stays as it is).
-        for (int y = 0; y < img.height(); ++y)
-          for (int x = 0; x < img.width(); ++x)
-            for (int c = 0; c < std::min(3, img.channels()); ++c)
-              img.at(x, y, c) = linear_to_srgb(img.at(x, y, c));
-      }
-      if ((k.width && img.width() != k.width) || (k.height && img.height() != k.height))
-        throw InputError(where, format("image '{}' is {}x{} but the transforms say {}x{}",
-                                       fr.image_path.string(), img.width(), img.height(), k.width,
-                                       k.height));
-      img_w = img.width();
-      img_h = img.height();
-      fr.rgb = Image(img_w, img_h, 3);
-      const bool has_alpha = img.channels() == 4 || img.channels() == 2;
-      if (has_alpha) {
-        out.has_alpha = true;
-        fr.alpha = Image(img_w, img_h, 1);
-      }
-      for (int y = 0; y < img_h; ++y)
-        for (int x = 0; x < img_w; ++x) {
-          const Rgb c = img.rgb(x, y);
-          const float a = has_alpha ? std::clamp(img.at(x, y, img.channels() - 1), 0.f, 1.f) : 1.f;
-          if (has_alpha) fr.alpha.at(x, y, 0) = a;
-          for (int ch = 0; ch < 3; ++ch)
-            fr.rgb.at(x, y, ch) = std::clamp(c[ch], 0.f, 1.f) * a + options.background[ch] * (1 - a);
-        }
+      load_frame_pixels(fr, options, k.width, k.height, where);
+      img_w = fr.rgb.width();
+      img_h = fr.rgb.height();
+      if (!fr.alpha.empty()) out.has_alpha = true;
     }
     if (img_w <= 0 || img_h <= 0)
       throw InputError(where, "the image size is unknown: give 'w' and 'h' or load the images");

@@ -46,6 +46,13 @@ struct MultiViewSplit {
   Vec3f background{1.f, 1.f, 1.f};
 };
 
+/// The pixels of `frame.image_path` as every loader keeps them: display (sRGB-encoded) values
+/// (EXR converted from linear), composited over `options.background` when the file has alpha
+/// (kept in `frame.alpha`). InputError naming the file (or `where`) when it is missing,
+/// unreadable, holds NaN or Inf, or is not `width` x `height` (0: any size).
+void load_frame_pixels(DatasetFrame& frame, const LoadOptions& options, int width, int height,
+                       const std::string& where);
+
 /// Reads one split of a dataset folder: `root`/transforms_SPLIT.json, or `root`/transforms.json
 /// when that does not exist (every frame, split "all"). `root` may also name the JSON file.
 /// InputError naming the file (and frame) for: a missing or malformed file, no frames, a

@@ -5,6 +5,7 @@
 
 #include "core/base/error.h"
 #include "core/base/format.h"
+#include "datasets/formats/colmap_dataset.h"
 #include "datasets/generate/dataset_job.h"
 
 namespace nrlab::datasets {
@@ -48,6 +49,16 @@ void check_dataset_config_once(const fs::path& file) {
   checked.insert(key);
 }
 
+/// One split of a dataset folder: transforms_SPLIT.json or transforms.json (Blender /
+/// instant-ngp, what `nrlab dataset` and `nrlab colmap` write) where there is one, else a
+/// COLMAP folder (images/ and sparse/, as image_undistorter and 3DGS's convert.py leave it).
+MultiViewSplit load_split(const fs::path& root, const std::string& split, const LoadOptions& o) {
+  const bool blender = fs::is_regular_file(root) || fs::exists(root / ("transforms_" + split + ".json")) ||
+                       fs::exists(root / "transforms.json");
+  if (!blender && is_colmap_folder(root)) return load_colmap_split(root, split, o);
+  return load_blender_split(root, split, o);
+}
+
 }  // namespace
 
 MultiViewSource MultiViewSource::read(const Config& data, const std::string& eval_split) {
@@ -65,13 +76,13 @@ MultiViewSource MultiViewSource::read(const Config& data, const std::string& eva
     // The transforms of both splits, without pixels.
     LoadOptions headers = s.m_load;
     headers.load_images = false;
-    load_blender_split(s.m_path, "train", headers);
-    load_blender_split(s.m_path, eval_split, headers);
+    load_split(s.m_path, "train", headers);
+    load_split(s.m_path, eval_split, headers);
   } else if (has_dataset) {
     s.m_dataset_config = data.require_path("dataset");
     check_dataset_config_once(s.m_dataset_config);
   } else {
-    data.fail("path", "give data.path (a Blender/instant-ngp folder) or data.dataset (a dataset config)");
+    data.fail("path", "give data.path (a Blender/instant-ngp or COLMAP folder) or data.dataset (a dataset config)");
   }
   return s;
 }
@@ -97,8 +108,8 @@ fs::path MultiViewSource::folder() const {
 MultiViewData MultiViewSource::load() const {
   MultiViewData d;
   d.root = folder();
-  d.train = load_blender_split(d.root, "train", m_load);
-  d.eval = load_blender_split(d.root, m_eval_split, m_load);
+  d.train = load_split(d.root, "train", m_load);
+  d.eval = load_split(d.root, m_eval_split, m_load);
   return d;
 }
 

@@ -1,7 +1,7 @@
 // The multi-view data every image-based method takes (NeRF today, Gaussian splatting next):
 // posed views with images, and where they come from. A method's `data` section names either a
-// dataset folder that exists (data.path: the Blender / instant-ngp format; COLMAP models join
-// here) or a dataset config (data.dataset) that the path tracer renders on first use and the
+// dataset folder that exists (data.path: the Blender / instant-ngp format, or a COLMAP folder
+// of undistorted images and a sparse model) or a dataset config (data.dataset) that the path tracer renders on first use and the
 // cache keeps. Reading the section checks it and touches nothing; generating the data is the
 // provider's explicit step (prepare()), when a run starts; loading reads the images.
 #pragma once

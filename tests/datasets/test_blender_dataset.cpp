@@ -109,7 +109,7 @@ TEST(BlenderDataset, BadFilesNameTheProblem) {
   };
   fails("", "", "no intrinsics");
   fails("", "\"camera_angle_x\": 4,", "camera_angle_x");
-  fails(", \"w\": 5", "\"fl_x\": 5,", "is 4x3 but the transforms say 5x");
+  fails(", \"w\": 5", "\"fl_x\": 5,", "is 4x3 but the cameras say 5x");
   NR_EXPECT_THROW_MSG(
       load_blender_split(f.dir.write("transforms.json",
                                      "{\"fl_x\": 5, \"frames\": [{\"file_path\": \"images/b\", "

@@ -13,6 +13,8 @@
 #include "core/base/log.h"
 #include "datasets/colmap/colmap_pipeline.h"
 #include "datasets/colmap/pose_alignment.h"
+#include "datasets/formats/colmap_dataset.h"
+#include "datasets/multiview/multiview.h"
 #include "tests/testing/testing.h"
 
 namespace nrlab::datasets {
@@ -92,6 +94,56 @@ TEST(ColmapPipeline, TheDatasetHoldsNormalizedPosesSplitsAndPoints) {
   // A distorted camera cannot be written as a pinhole dataset.
   ColmapModel distorted = read_colmap_model(testing::source_dir() / "datasets/fixtures/colmap_tiny/text");
   NR_EXPECT_THROW_MSG(write_colmap_dataset(distorted, out2 / "images", out2, n, 0), InputError, "undistort");
+}
+
+TEST(ColmapFolder, AnUndistortedProjectLoadsLikeTheDatasetNrlabColmapWrites) {
+  // The layout image_undistorter writes (and 3DGS's convert.py leaves): images/, sparse/N/.
+  testing::ScratchDir dir;
+  const fs::path project = dir / "project";
+  const ColmapModel m = pinhole_fixture(project / "images");
+  write_colmap_model_binary(m, project / "sparse" / "1");
+  ColmapModel small = m;
+  while (small.images.size() > 2) small.images.erase(small.images.begin());
+  small.points.clear();
+  write_colmap_model_text(small, project / "sparse" / "0");
+  ASSERT_TRUE(is_colmap_folder(project));
+  EXPECT_FALSE(is_colmap_folder(dir / "nothing"));
+  LoadOptions lo;
+  lo.load_images = false;
+  const MultiViewSplit train = load_colmap_split(project, "train", lo);
+  const MultiViewSplit test = load_colmap_split(project, "test", lo);
+  EXPECT_EQ(train.frames.size(), 6u) << "the largest model (sparse/1) is read";
+  ASSERT_EQ(test.frames.size(), 1u);
+  EXPECT_EQ(test.frames[0].image_path.filename(), "r_000.png");
+  EXPECT_EQ(load_colmap_split(project, "all", lo).frames.size(), 7u);
+  // The same cameras as the dataset `nrlab colmap` writes from that model.
+  const fs::path ds = dir / "ds";
+  const ColmapModel again = pinhole_fixture(ds / "images");
+  write_colmap_dataset(again, ds / "images", ds, normalize_scene(again), 8);
+  const MultiViewSplit written = load_blender_split(ds, "train", lo);
+  ASSERT_EQ(written.frames.size(), train.frames.size());
+  for (size_t i = 0; i < train.frames.size(); ++i) {
+    EXPECT_EQ(written.frames[i].image_path.filename(), train.frames[i].image_path.filename());
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c)
+        EXPECT_NEAR(written.frames[i].world_from_camera.matrix().m[r][c],
+                    train.frames[i].world_from_camera.matrix().m[r][c], 1e-6);
+    EXPECT_EQ(written.frames[i].intrinsics.fx, train.frames[i].intrinsics.fx);
+  }
+  // A method's data section takes the folder as it is, pixels and all.
+  const MultiViewData d =
+      MultiViewSource::read(Config::parse("path: " + project.string() + "\n", "<test data>", "train"), "test").load();
+  EXPECT_EQ(d.train.frames.size(), 6u);
+  EXPECT_EQ(d.eval.frames.size(), 1u);
+  EXPECT_EQ(d.train.frames[0].rgb.width(), 160);
+  // Distorted cameras and missing images are errors that say what to do.
+  const fs::path distorted = dir / "distorted";
+  fs::create_directories(distorted / "images");
+  fs::copy(testing::source_dir() / "datasets/fixtures/colmap_tiny/text", distorted / "sparse");
+  NR_EXPECT_THROW_MSG(load_colmap_split(distorted, "train", lo), InputError, "OPENCV with distortion");
+  fs::remove(project / "images" / "r_003.png");
+  NR_EXPECT_THROW_MSG(load_colmap_split(project, "train", lo), InputError, "r_003.png' not found");
+  NR_EXPECT_THROW_MSG(load_colmap_split(project, "holdout", lo), InputError, "no split 'holdout'");
 }
 
 std::vector<DatasetFrame> ring_frames(int n) {

@@ -303,6 +303,10 @@ ColmapPipelineResult run_colmap_pipeline(const ColmapPipelineOptions& o) {
                       format("camera model '{}': expected SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, "
                              "RADIAL or OPENCV",
                              model_name));
+  if (o.test_every == 1 || o.test_every < 0)
+    throw ConfigError({"--test-every"}, "",
+                      format("--test-every {}: 0 (no test views) or 2 and more (1 leaves nothing to train on)",
+                             o.test_every));
   if (o.out.empty()) throw ConfigError({"--out"}, "", "nrlab colmap needs --out DATASET");
   if (fs::exists(o.out) && !fs::exists(o.out / kMarker))
     throw InputError(o.out.string(), format("exists and is not an `nrlab colmap` dataset (no {}): "

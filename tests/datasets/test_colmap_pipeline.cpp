@@ -353,6 +353,9 @@ TEST(ColmapPipeline, BadInputsAreClearErrors) {
   o.camera_model = "OPENCV_FISHEYE";
   NR_EXPECT_THROW_MSG(run_colmap_pipeline(o), ConfigError, "camera model 'OPENCV_FISHEYE'");
   o.camera_model = "PINHOLE";
+  o.test_every = 1;
+  NR_EXPECT_THROW_MSG(run_colmap_pipeline(o), ConfigError, "1 leaves nothing to train on");
+  o.test_every = 8;
   fs::create_directories(o.out);
   dir.write("ds/precious.txt", "a user's file");
   NR_EXPECT_THROW_MSG(run_colmap_pipeline(o), InputError, "is not an `nrlab colmap` dataset");

@@ -287,7 +287,8 @@ ColmapPipelineResult run_colmap_pipeline(const ColmapPipelineOptions& o) {
   if (!fs::is_directory(o.images))
     throw InputError(o.images.string(), "not a folder of images");
   std::vector<fs::path> photos;
-  for (const auto& e : fs::directory_iterator(o.images))
+  // Subfolders too: COLMAP's image reader walks them (names then include the subfolder).
+  for (const auto& e : fs::recursive_directory_iterator(o.images))
     if (e.is_regular_file() && is_image_file(e.path())) photos.push_back(e.path());
   res.total_images = static_cast<int>(photos.size());
   if (photos.size() < 2)

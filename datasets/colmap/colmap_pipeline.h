@@ -18,7 +18,7 @@
 namespace nrlab::datasets {
 
 struct ColmapPipelineOptions {
-  std::filesystem::path images;  ///< the photos (one folder; subfolders are ignored)
+  std::filesystem::path images;  ///< the photos (a folder; COLMAP also reads its subfolders)
   std::filesystem::path out;     ///< the dataset folder written
   /// "exhaustive" (every pair: sets up to a few hundred images) or "sequential" (video frames:
   /// each image against its neighbours in file-name order).

@@ -242,7 +242,8 @@ ColmapPipelineOptions photo_set(const testing::ScratchDir& dir, int n) {
   ColmapPipelineOptions o;
   o.images = dir / "photos";
   fs::create_directories(o.images);
-  for (int i = 0; i < n; ++i) dir.write(format("photos/p{}.jpg", i), "not really a JPEG");
+  for (int i = 0; i < n; ++i)  // (the last one in a subfolder, which COLMAP reads too)
+    dir.write(format(i + 1 < n ? "photos/p{}.jpg" : "photos/more/p{}.JPG", i), "not really a JPEG");
   dir.write("photos/notes.txt", "ignored");
   o.out = dir / "ds";
   o.progress = false;

@@ -157,25 +157,9 @@ void write_moved_frames(const std::vector<DatasetFrame>& frames, const Similarit
   for (const fs::path& json : jsons) {
     fs::create_directories(json.parent_path());
     Json list = Json::array();
-    for (const DatasetFrame& f : frames) {
-      const Matrix4 m = sim.apply(f.world_from_camera).matrix();
-      Json rows = Json::array();
-      for (int r = 0; r < 4; ++r) {
-        Json row = Json::array();
-        for (int col = 0; col < 4; ++col) row.push_back(static_cast<double>(m.m[r][col]));
-        rows.push_back(row);
-      }
-      Json j = Json::object();
-      j.set("file_path", fs::relative(image_dir / f.image_path.filename(), json.parent_path()).generic_string());
-      j.set("transform_matrix", rows);
-      j.set("fl_x", f.intrinsics.fx);
-      j.set("fl_y", f.intrinsics.fy);
-      j.set("cx", f.intrinsics.cx);
-      j.set("cy", f.intrinsics.cy);
-      j.set("w", f.intrinsics.width);
-      j.set("h", f.intrinsics.height);
-      list.push_back(j);
-    }
+    for (const DatasetFrame& f : frames)
+      list.push_back(frame_json(fs::relative(image_dir / f.image_path.filename(), json.parent_path()).generic_string(),
+                                sim.apply(f.world_from_camera), f.intrinsics));
     Json t = Json::object();
     t.set("frames", list);
     write_file_atomic(json, t.dump(2) + "\n");
@@ -198,14 +182,13 @@ PoseComparison compare_with_reference(const fs::path& reference, const fs::path&
   const MultiViewSplit ref_test = load_blender_split(reference, "test", lo);
   const Similarity dataset_from_reference = c.reference_from_estimate.inverse();
   // The test views of both datasets below: the true test cameras in this dataset's frame.
-  write_moved_frames(ref_test.frames, dataset_from_reference, dir / "reference_test",
-                     {dir / "transforms_test.json", dir / "transforms_val.json"});
   // The same scene on true poses in the same frame (dir/reference): training on it and on
   // COLMAP's poses differs in the training cameras only, with the same box and test views.
+  write_moved_frames(ref_test.frames, dataset_from_reference, dir / "reference_test",
+                     {dir / "transforms_test.json", dir / "transforms_val.json",
+                      dir / "reference" / "transforms_test.json", dir / "reference" / "transforms_val.json"});
   write_moved_frames(ref_train.frames, dataset_from_reference, dir / "reference" / "train",
                      {dir / "reference" / "transforms_train.json"});
-  write_moved_frames(ref_test.frames, dataset_from_reference, dir / "reference_test",
-                     {dir / "reference" / "transforms_test.json", dir / "reference" / "transforms_val.json"});
   return c;
 }
 
@@ -227,33 +210,15 @@ void write_colmap_dataset(const ColmapModel& model, const fs::path& image_dir, c
   const fs::path rel = fs::relative(image_dir, out);
   NR_CHECK_MSG(!rel.empty() && *rel.begin() != "..", "write_colmap_dataset: {} is not inside {}",
                image_dir.string(), out.string());
-  // Images in name order: the test split does not depend on COLMAP's ids.
-  std::vector<const ColmapImage*> images;
-  for (const auto& [id, im] : model.images) images.push_back(&im);
-  std::sort(images.begin(), images.end(), [](auto* a, auto* b) { return a->name < b->name; });
+  const std::vector<const ColmapImage*> images = images_by_name(model);
   Json all = Json::array(), train = Json::array(), test = Json::array();
   for (size_t i = 0; i < images.size(); ++i) {
     const ColmapImage& im = *images[i];
-    const Intrinsics k = model.cameras.at(im.camera_id).pinhole();
-    // The pose in the normalized frame: rotation unchanged, centre moved and scaled.
-    const Eigen::Vector3d c = n.scale * (im.centre() - n.centre);
-    const Eigen::Matrix3d r_gl = gl_rotation(im);
-    Json rows = Json::array();
-    for (int r = 0; r < 3; ++r)
-      rows.push_back(Json(Json::Array{r_gl(r, 0), r_gl(r, 1), r_gl(r, 2), c[r]}));
-    rows.push_back(Json(Json::Array{0.0, 0.0, 0.0, 1.0}));
-    Json f = Json::object();
-    f.set("file_path", (rel / im.name).generic_string());
-    f.set("transform_matrix", rows);
-    f.set("fl_x", k.fx);
-    f.set("fl_y", k.fy);
-    f.set("cx", k.cx);
-    f.set("cy", k.cy);
-    f.set("w", k.width);
-    f.set("h", k.height);
+    Json f = frame_json((rel / im.name).generic_string(), normalized_world_from_camera(im, n),
+                        model.cameras.at(im.camera_id).pinhole());
     f.set("colmap_image_id", im.id);
     all.push_back(f);
-    (test_every > 0 && i % static_cast<size_t>(test_every) == 0 && images.size() > 1 ? test : train).push_back(f);
+    (held_out(i, images.size(), static_cast<size_t>(test_every)) ? test : train).push_back(f);
   }
   auto write = [&](const char* name, const Json& frames) {
     Json t = Json::object();

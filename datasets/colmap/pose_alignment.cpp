@@ -14,17 +14,6 @@ namespace nrlab::datasets {
 
 namespace {
 
-Eigen::Matrix3d rotation_of(const Transform& t) {
-  Eigen::Matrix3d r;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r(i, j) = t.matrix().m[i][j];
-  return r;
-}
-
-Eigen::Vector3d centre_of(const Transform& t) {
-  return {t.matrix().m[0][3], t.matrix().m[1][3], t.matrix().m[2][3]};
-}
-
 double median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
   return v[v.size() / 2];
@@ -33,15 +22,7 @@ double median(std::vector<double> v) {
 }  // namespace
 
 Transform Similarity::apply(const Transform& world_from_camera) const {
-  const Eigen::Matrix3d r = rotation * rotation_of(world_from_camera);
-  const Eigen::Vector3d c = apply(centre_of(world_from_camera));
-  std::array<float, 16> v{};
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) v[size_t(i * 4 + j)] = static_cast<float>(r(i, j));
-    v[size_t(i * 4 + 3)] = static_cast<float>(c[i]);
-  }
-  v[15] = 1;
-  return Transform(Matrix4::from_rows(v));
+  return rigid_pose(rotation * pose_rotation(world_from_camera), apply(pose_centre(world_from_camera)));
 }
 
 Similarity Similarity::inverse() const {
@@ -70,8 +51,8 @@ PoseComparison compare_poses(const std::vector<DatasetFrame>& estimate,
                                          pairs.size()));
   Eigen::Matrix3Xd src(3, pairs.size()), dst(3, pairs.size());
   for (size_t i = 0; i < pairs.size(); ++i) {
-    src.col(static_cast<Eigen::Index>(i)) = centre_of(pairs[i].first->world_from_camera);
-    dst.col(static_cast<Eigen::Index>(i)) = centre_of(pairs[i].second->world_from_camera);
+    src.col(static_cast<Eigen::Index>(i)) = pose_centre(pairs[i].first->world_from_camera);
+    dst.col(static_cast<Eigen::Index>(i)) = pose_centre(pairs[i].second->world_from_camera);
   }
   const Eigen::Matrix4d t = Eigen::umeyama(src, dst, true);
   Similarity& s = c.reference_from_estimate;
@@ -81,8 +62,8 @@ PoseComparison compare_poses(const std::vector<DatasetFrame>& estimate,
   // The reference rig's radius: distance from the point its optical axes meet (or their mean).
   std::vector<Eigen::Vector3d> origins, directions;
   for (const auto& [e, r] : pairs) {
-    origins.push_back(centre_of(r->world_from_camera));
-    directions.push_back(-rotation_of(r->world_from_camera).col(2));  // OpenGL: looking down -z
+    origins.push_back(pose_centre(r->world_from_camera));
+    directions.push_back(-pose_rotation(r->world_from_camera).col(2));  // OpenGL: looking down -z
   }
   double spread = 0;
   Eigen::Vector3d focus = optical_axes_focus(origins, directions, &spread);
@@ -93,11 +74,11 @@ PoseComparison compare_poses(const std::vector<DatasetFrame>& estimate,
   std::vector<double> radius;
   double sq = 0, rot_sum = 0, focal_sum = 0;
   for (const auto& [e, r] : pairs) {
-    const Eigen::Vector3d ref_c = centre_of(r->world_from_camera);
+    const Eigen::Vector3d ref_c = pose_centre(r->world_from_camera);
     radius.push_back((ref_c - focus).norm());
-    sq += (s.apply(centre_of(e->world_from_camera)) - ref_c).squaredNorm();
-    const Eigen::Matrix3d d = rotation_of(r->world_from_camera).transpose() * s.rotation *
-                              rotation_of(e->world_from_camera);
+    sq += (s.apply(pose_centre(e->world_from_camera)) - ref_c).squaredNorm();
+    const Eigen::Matrix3d d = pose_rotation(r->world_from_camera).transpose() * s.rotation *
+                              pose_rotation(e->world_from_camera);
     // The angle from the quaternion (2 atan2(|v|, |w|)): acos((trace - 1) / 2) loses half the
     // digits near 0, a floor of 0.02 degrees for matrices stored in float.
     const Eigen::Quaterniond q(d);

@@ -93,6 +93,30 @@ fs::path find_image(const fs::path& dir, const std::string& file_path, const std
 
 }  // namespace
 
+Json transform_matrix_json(const Transform& world_from_camera) {
+  const Matrix4& m = world_from_camera.matrix();
+  Json rows = Json::array();
+  for (int r = 0; r < 4; ++r) {
+    Json row = Json::array();
+    for (int c = 0; c < 4; ++c) row.push_back(static_cast<double>(m.m[r][c]));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+Json frame_json(const std::string& file_path, const Transform& world_from_camera, const Intrinsics& k) {
+  Json f = Json::object();
+  f.set("file_path", file_path);
+  f.set("transform_matrix", transform_matrix_json(world_from_camera));
+  f.set("fl_x", k.fx);
+  f.set("fl_y", k.fy);
+  f.set("cx", k.cx);
+  f.set("cy", k.cy);
+  f.set("w", k.width);
+  f.set("h", k.height);
+  return f;
+}
+
 void load_frame_pixels(DatasetFrame& fr, const LoadOptions& options, int width, int height,
                        const std::string& where) {
   ReadOptions ro;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/base/json.h"
 #include "core/image/image.h"
 #include "core/math/transform.h"
 
@@ -45,6 +46,12 @@ struct MultiViewSplit {
   bool has_alpha = false;            ///< some image had an alpha channel
   Vec3f background{1.f, 1.f, 1.f};
 };
+
+/// A camera-to-world matrix as the format stores it: 4 rows of 4 numbers.
+Json transform_matrix_json(const Transform& world_from_camera);
+/// One frame of the format with its own intrinsics (fl_x, fl_y, cx, cy, w, h), which every
+/// writer of per-frame cameras uses (`nrlab colmap`).
+Json frame_json(const std::string& file_path, const Transform& world_from_camera, const Intrinsics& k);
 
 /// The pixels of `frame.image_path` as every loader keeps them: display (sRGB-encoded) values
 /// (EXR converted from linear), composited over `options.background` when the file has alpha

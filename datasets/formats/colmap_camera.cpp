@@ -114,26 +114,46 @@ Eigen::Matrix3d gl_rotation(const ColmapImage& image) {
   return image.camera_from_world_rotation.toRotationMatrix().transpose() * kFlipYz;
 }
 
-Transform world_from_camera_gl(const ColmapImage& image) {
-  const Eigen::Matrix3d r = gl_rotation(image);
-  const Eigen::Vector3d c = image.centre();
+Transform rigid_pose(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& centre) {
   std::array<float, 16> v{};
   for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) v[size_t(i * 4 + j)] = static_cast<float>(r(i, j));
-    v[size_t(i * 4 + 3)] = static_cast<float>(c[i]);
+    for (int j = 0; j < 3; ++j) v[size_t(i * 4 + j)] = static_cast<float>(rotation(i, j));
+    v[size_t(i * 4 + 3)] = static_cast<float>(centre[i]);
   }
   v[15] = 1;
   return Transform(Matrix4::from_rows(v));
 }
 
-void set_camera_from_world(const Transform& world_from_camera, ColmapImage& image) {
+Eigen::Matrix3d pose_rotation(const Transform& world_from_camera) {
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = world_from_camera.matrix().m[i][j];
+  return r;
+}
+
+Eigen::Vector3d pose_centre(const Transform& world_from_camera) {
   const Matrix4& m = world_from_camera.matrix();
-  Eigen::Matrix3d r;  // world_from_camera rotation, OpenGL axes
-  Eigen::Vector3d c;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) r(i, j) = m.m[i][j];
-    c[i] = m.m[i][3];
-  }
+  return {m.m[0][3], m.m[1][3], m.m[2][3]};
+}
+
+std::vector<const ColmapImage*> images_by_name(const ColmapModel& model) {
+  std::vector<const ColmapImage*> images;
+  for (const auto& [id, im] : model.images) images.push_back(&im);
+  std::sort(images.begin(), images.end(), [](auto* a, auto* b) { return a->name < b->name; });
+  return images;
+}
+
+Transform world_from_camera_gl(const ColmapImage& image) {
+  return rigid_pose(gl_rotation(image), image.centre());
+}
+
+Transform normalized_world_from_camera(const ColmapImage& image, const SceneNormalization& n) {
+  return rigid_pose(gl_rotation(image), n.scale * (image.centre() - n.centre));
+}
+
+void set_camera_from_world(const Transform& world_from_camera, ColmapImage& image) {
+  const Eigen::Matrix3d r = pose_rotation(world_from_camera);  // OpenGL axes
+  const Eigen::Vector3d c = pose_centre(world_from_camera);
   NR_CHECK_MSG(std::abs(r.determinant() - 1) < 1e-4 && (r.transpose() * r - Eigen::Matrix3d::Identity()).norm() < 1e-4,
                "set_camera_from_world: the camera transform is not rigid");
   const Eigen::Matrix3d camera_from_world = (r * kFlipYz).transpose();

@@ -56,15 +56,13 @@ MultiViewSplit load_colmap_split(const fs::path& root, const std::string& split,
                               "undistort them first (`nrlab colmap`, or `colmap image_undistorter`)",
                               id, colmap_model_name(static_cast<int>(c.model))));
   const SceneNormalization n = normalize_scene(model);
-  std::vector<const ColmapImage*> images;
-  for (const auto& [id, im] : model.images) images.push_back(&im);
-  std::sort(images.begin(), images.end(), [](auto* a, auto* b) { return a->name < b->name; });
+  const std::vector<const ColmapImage*> images = images_by_name(model);
   MultiViewSplit out;
   out.transforms = model.folder;
   out.split = split;
   out.background = options.background;
   for (size_t i = 0; i < images.size(); ++i) {
-    const bool is_test = images.size() > 1 && i % kTestEvery == 0;
+    const bool is_test = held_out(i, images.size(), kTestEvery);
     if ((split == "train" && is_test) || ((split == "test" || split == "val") && !is_test)) continue;
     const ColmapImage& im = *images[i];
     const std::string where = format("{}: image {} ('{}')", model.folder.string(), im.id, im.name);
@@ -73,16 +71,7 @@ MultiViewSplit load_colmap_split(const fs::path& root, const std::string& split,
     if (!fs::is_regular_file(f.image_path))
       throw InputError(where, format("image '{}' not found", f.image_path.string()));
     f.intrinsics = model.cameras.at(im.camera_id).pinhole();
-    // The pose in the normalized frame (rotation unchanged, centre moved and scaled).
-    const Eigen::Matrix3d r = gl_rotation(im);
-    const Eigen::Vector3d c = n.scale * (im.centre() - n.centre);
-    std::array<float, 16> v{};
-    for (int a = 0; a < 3; ++a) {
-      for (int b = 0; b < 3; ++b) v[size_t(a * 4 + b)] = static_cast<float>(r(a, b));
-      v[size_t(a * 4 + 3)] = static_cast<float>(c[a]);
-    }
-    v[15] = 1;
-    f.world_from_camera = Transform(Matrix4::from_rows(v));
+    f.world_from_camera = normalized_world_from_camera(im, n);
     if (options.load_images) {
       load_frame_pixels(f, options, f.intrinsics.width, f.intrinsics.height, where);
       if (!f.alpha.empty()) out.has_alpha = true;

@@ -118,6 +118,11 @@ void write_colmap_model_binary(const ColmapModel& model, const std::filesystem::
 Transform world_from_camera_gl(const ColmapImage& image);
 /// Its rotation in double precision: camera axes (OpenGL) in world space, as columns.
 Eigen::Matrix3d gl_rotation(const ColmapImage& image);
+/// A rigid world_from_camera from its rotation (camera axes as columns) and centre, and the two
+/// back from a transform (float, as the framework stores cameras).
+Transform rigid_pose(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& centre);
+Eigen::Matrix3d pose_rotation(const Transform& world_from_camera);
+Eigen::Vector3d pose_centre(const Transform& world_from_camera);
 /// The inverse: COLMAP's camera_from_world rotation and translation of a framework camera
 /// (world_from_camera in OpenGL axes, rigid; InternalError otherwise).
 void set_camera_from_world(const Transform& world_from_camera, ColmapImage& image);
@@ -146,6 +151,16 @@ struct SceneNormalization {
   std::string centre_from;
   double camera_radius = 0;  ///< median camera distance from the centre, after scaling
 };
+
+/// The model's images in name order (splits do not depend on COLMAP's ids), and whether image
+/// `i` of `n` in that order is held out as a test view with every `every`th held out (0: none;
+/// a single image always trains).
+std::vector<const ColmapImage*> images_by_name(const ColmapModel& model);
+inline bool held_out(size_t i, size_t n, size_t every) { return every > 0 && n > 1 && i % every == 0; }
+
+/// An image's world_from_camera (OpenGL axes) in the frame `n` maps to: the rotation unchanged,
+/// the centre moved and scaled. What `nrlab colmap` writes and a COLMAP folder loads as.
+Transform normalized_world_from_camera(const ColmapImage& image, const SceneNormalization& n);
 
 /// Centre and scale so that the scene's content fits the unit sphere: the centre from the
 /// cameras' optical axes (or the points' median), the scale from the 90th percentile of the

@@ -23,6 +23,7 @@
 #include "core/run/run_dir.h"
 #include "core/sampling/samplers.h"
 #include "core/scene/load.h"
+#include "datasets/formats/blender_dataset.h"
 #include "datasets/views/camera_paths.h"
 
 namespace nrlab::datasets {
@@ -114,15 +115,6 @@ std::string config_identity(const Config& cfg) {
   return Config(root, "", cfg.schema()).to_yaml();
 }
 
-Json matrix_json(const Matrix4& m) {
-  Json rows = Json::array();
-  for (int r = 0; r < 4; ++r) {
-    Json row = Json::array();
-    for (int c = 0; c < 4; ++c) row.push_back(static_cast<double>(m.m[r][c]));
-    rows.push_back(row);
-  }
-  return rows;
-}
 
 }  // namespace
 
@@ -233,7 +225,7 @@ DatasetJobResult run_dataset_job(const Config& cfg, const fs::path& out, const s
           write_image(tmp / format("{}_{}.exr", stem, to_string(aov)), r.aovs->image(aov));
         Json frame = Json::object();
         frame.set("file_path", "./" + stem);
-        frame.set("transform_matrix", matrix_json(poses[static_cast<size_t>(i)].matrix()));
+        frame.set("transform_matrix", transform_matrix_json(poses[static_cast<size_t>(i)]));
         frames.push_back(frame);
         if (split.name == "test" && i == 0 && o.noise_ceiling) {
           // The noise ceiling: the same view again with an independent sampler.

@@ -23,3 +23,8 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/optim/adam_kernels.cpp P
 # that it rounds exactly as the portable loops do.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/encoding/hashgrid_forward_avx512.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-fno-trapping-math;-ffp-contract=off")
+# The splatting kernels include no LibTorch. Without contraction the backward pass recomputes
+# each pixel's alpha with exactly the forward pass's rounding, so both make the same
+# skip/stop decisions.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/gaussians/rasterize_kernels.cpp
+  PROPERTIES SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-ffp-contract=off")

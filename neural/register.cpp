@@ -15,6 +15,7 @@ namespace nrlab::neural {
 // its declaration and its call here, nothing else outside its files.
 void register_image_fit_method(MethodRegistry& r);  // neural/methods/image_fit.cpp
 void register_nerf_method(MethodRegistry& r);       // neural/methods/nerf.cpp
+void register_gaussians_method(MethodRegistry& r);  // neural/methods/gaussians.cpp
 
 void register_neural() {
   static std::once_flag once;
@@ -26,6 +27,7 @@ void register_neural() {
     register_sgd_optimizer(optimizers());
     register_image_fit_method(methods());
     register_nerf_method(methods());
+    register_gaussians_method(methods());
     register_train_job_kind(job_kinds());
   });
 }

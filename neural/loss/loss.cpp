@@ -17,6 +17,7 @@ void register_builtin_losses(LossRegistry& r) {
   register_relative_l2_loss(r);
   register_relative_l2_luminance_loss(r);
   register_ssim_loss(r);
+  register_sum_loss(r);
 }
 
 LossPtr create_loss(const Config& cfg) {

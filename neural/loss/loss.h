@@ -58,5 +58,6 @@ void register_huber_loss(LossRegistry& r);
 void register_relative_l2_loss(LossRegistry& r);
 void register_relative_l2_luminance_loss(LossRegistry& r);
 void register_ssim_loss(LossRegistry& r);
+void register_sum_loss(LossRegistry& r);
 
 }  // namespace nrlab::neural

@@ -2,6 +2,7 @@
 // L2 regularization added to the gradient, and row-lazy updates for grid tables.
 #include <cmath>
 
+#include "core/base/check.h"
 #include "core/base/parallel.h"
 #include "neural/optim/adam_kernels.h"
 #include "neural/optim/optimizer.h"
@@ -22,7 +23,8 @@ class Adam final : public Optimizer {
     m_v = &add_state("adam_v");
   }
 
-  void step(double lr_factor) override {
+  void step(const std::vector<double>& factors) override {
+    NR_CHECK(factors.size(), ==, m_groups.size());
     ++m_steps;
     const double t = static_cast<double>(m_steps);
     // Bias corrections of the first and second moments (the global step: lazily updated rows
@@ -31,7 +33,7 @@ class Adam final : public Optimizer {
     const double c2 = 1.0 - std::pow(m_adam.beta2, t);
     for (size_t g = 0; g < m_groups.size(); ++g) {
       const GroupSettings& s = m_settings[g];
-      const auto lr = static_cast<float>(s.lr * lr_factor * std::sqrt(c2) / c1);
+      const auto lr = static_cast<float>(s.lr * factors[g] * std::sqrt(c2) / c1);
       for (size_t i = 0; i < m_groups[g].params.size(); ++i) {
         torch::Tensor& p = m_groups[g].params[i];
         if (!p.grad().defined()) continue;
@@ -89,11 +91,12 @@ class Sgd final : public Optimizer {
     m_velocity = &add_state("sgd_velocity");
   }
 
-  void step(double lr_factor) override {
+  void step(const std::vector<double>& factors) override {
+    NR_CHECK(factors.size(), ==, m_groups.size());
     ++m_steps;
     for (size_t g = 0; g < m_groups.size(); ++g) {
       const GroupSettings& s = m_settings[g];
-      const auto lr = static_cast<float>(s.lr * lr_factor);
+      const auto lr = static_cast<float>(s.lr * factors[g]);
       const auto wd = static_cast<float>(s.weight_decay);
       const auto mu = static_cast<float>(m_momentum);
       for (size_t i = 0; i < m_groups[g].params.size(); ++i) {

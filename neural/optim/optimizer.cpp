@@ -106,6 +106,15 @@ void Optimizer::remap_rows(const torch::Tensor& param, const std::vector<int64_t
   NR_CHECK_MSG(found, "remap_rows: the parameter is in none of the optimizer's groups");
 }
 
+void check_group_keys(const Config& per_group, const std::vector<ParamGroupInfo>& groups) {
+  std::vector<std::string> names;
+  for (const auto& g : groups) names.push_back(g.name);
+  for (const auto& key : per_group.keys())
+    if (std::find(names.begin(), names.end(), key) == names.end())
+      per_group.fail(key, format("this method has no parameter group '{}'{}; its groups: {}", key,
+                                 did_you_mean(key, names), join(names, ", ")));
+}
+
 std::vector<GroupSettings> read_group_settings(const Config& cfg,
                                                const std::vector<ParamGroupInfo>& groups) {
   const double lr = cfg.get<double>("lr", 1e-2);
@@ -114,12 +123,7 @@ std::vector<GroupSettings> read_group_settings(const Config& cfg,
   if (!(weight_decay >= 0)) cfg.fail("weight_decay", "must be >= 0");
   const bool sparse_grid = cfg.get<bool>("sparse_grid", true);
   Config per_group = cfg.child("groups");
-  std::vector<std::string> names;
-  for (const auto& g : groups) names.push_back(g.name);
-  for (const auto& key : per_group.keys())
-    if (std::find(names.begin(), names.end(), key) == names.end())
-      per_group.fail(key, format("this method has no parameter group '{}'{}; its groups: {}", key,
-                                 did_you_mean(key, names), join(names, ", ")));
+  check_group_keys(per_group, groups);
   std::vector<GroupSettings> out;
   for (const auto& g : groups) {
     GroupSettings s;

@@ -24,6 +24,9 @@ struct ParamGroup {
   std::string name;                   ///< "grid", "network", ... (config: optimizer.groups.NAME)
   std::vector<torch::Tensor> params;  ///< float32, contiguous, CPU, requires_grad
   bool is_grid = false;  ///< grid tables: no L2 by default, sparse (row-lazy) updates
+  /// Multiplies the group's configured learning rate: a method's unit for it (Gaussian
+  /// positions: the scene's extent, the original 3DGS's spatial_lr_scale).
+  double lr_scale = 1;
 };
 
 /// What an optimizer config is read against before any parameter exists: a group's name and
@@ -43,9 +46,11 @@ struct GroupSettings {
 class Optimizer {
  public:
   virtual ~Optimizer() = default;
-  /// Applies one update with every group's learning rate multiplied by `lr_factor` (the
-  /// schedule's value for this step). Gradients are read from each parameter's .grad().
-  virtual void step(double lr_factor) = 0;
+  /// Applies one update with group g's learning rate multiplied by factors[g] (the schedule's
+  /// value for this step). Gradients are read from each parameter's .grad().
+  virtual void step(const std::vector<double>& factors) = 0;
+  /// step() with one factor for every group.
+  void step(double lr_factor) { step(std::vector<double>(m_groups.size(), lr_factor)); }
   /// Drops every parameter's gradient (undefined, as PyTorch's set_to_none): the next
   /// backward pass hands its gradient tensors over instead of adding them to zeros.
   void zero_grad();
@@ -100,6 +105,9 @@ std::unique_ptr<Optimizer> create_optimizer(const Config& cfg, std::vector<Param
 
 /// The names and kinds of `groups`.
 std::vector<ParamGroupInfo> group_infos(const std::vector<ParamGroup>& groups);
+
+/// ConfigError for a key of `per_group` (a `groups` map) that names none of `groups`.
+void check_group_keys(const Config& per_group, const std::vector<ParamGroupInfo>& groups);
 
 /// Reads the settings shared by every optimizer: lr, weight_decay, sparse_grid and the
 /// per-group overrides under `groups`.

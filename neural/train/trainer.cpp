@@ -85,7 +85,14 @@ TrainerOptions TrainerOptions::read(const Config& cfg, const std::vector<ParamGr
   TrainerOptions o;
   o.train = TrainOptions::from_config(cfg.child("train"));
   o.optimizer = read_optimizer(cfg.child("optimizer"), groups);
-  o.schedule = LrSchedule::from_config(cfg.child("schedule"), o.train.max_steps);
+  const Config schedule = cfg.child("schedule");
+  o.schedule = LrSchedule::from_config(schedule, o.train.max_steps);
+  const Config per_group = schedule.child("groups");
+  check_group_keys(per_group, groups);
+  for (const auto& g : groups)
+    o.group_schedules.push_back(per_group.has(g.name) ? std::optional<LrSchedule>(LrSchedule::from_config(
+                                                            per_group.child(g.name), o.train.max_steps))
+                                                      : std::nullopt);
   Config ema_cfg = cfg.child("ema");
   o.ema_decay = ema_cfg.get<double>("decay", o.ema_decay);
   if (!(o.ema_decay >= 0 && o.ema_decay < 1))
@@ -108,9 +115,19 @@ void Trainer::build(const TrainerOptions& options) {
   m_groups = m_method->parameter_groups();
   m_optimizer = options.optimizer(m_groups);
   m_schedule = options.schedule;
+  m_group_schedules = options.group_schedules;
+  m_group_schedules.resize(m_groups.size());
   std::vector<torch::Tensor> all;
   for (const auto& g : m_groups) all.insert(all.end(), g.params.begin(), g.params.end());
   m_ema = std::make_unique<Ema>(all, options.ema_decay);
+}
+
+std::vector<double> Trainer::lr_factors(int64_t step) const {
+  std::vector<double> f;
+  for (size_t g = 0; g < m_groups.size(); ++g)
+    f.push_back((m_group_schedules[g] ? m_group_schedules[g]->factor(step) : m_schedule.factor(step)) *
+                m_groups[g].lr_scale);
+  return f;
 }
 
 bool Trainer::step() {
@@ -154,7 +171,7 @@ bool Trainer::step() {
   m_state.last_loss = loss;
   {
     ScopedTimer scoped(optimizer_timer);
-    m_optimizer->step(m_schedule.factor(step));
+    m_optimizer->step(lr_factors(step));
     m_ema->update();
   }
   ScopedTimer scoped(after_timer);

@@ -13,6 +13,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,9 @@ struct TrainerOptions {
   TrainOptions train;
   OptimizerBuilder optimizer;
   LrSchedule schedule;
+  /// Per group (in the method's order): its own schedule from schedule.groups.NAME, replacing
+  /// `schedule` for that group (Gaussian positions decay while colours keep their rate).
+  std::vector<std::optional<LrSchedule>> group_schedules;
   double ema_decay = 0;  ///< 0 = no EMA
 
   /// Reads the sections (nothing is built). ConfigError naming the file, line and key.
@@ -95,6 +99,8 @@ class Trainer {
   const TrainOptions& options() const { return m_options; }
   TrainOptions& options() { return m_options; }
   const LrSchedule& schedule() const { return m_schedule; }
+  /// The learning-rate factor of every group for `step` (its schedule times its lr_scale).
+  std::vector<double> lr_factors(int64_t step) const;
   /// Counts of this process's training (rays, samples), with overall rates.
   Scalars throughput() const { return m_tally.totals(); }
 
@@ -125,6 +131,7 @@ class Trainer {
   std::vector<ParamGroup> m_groups;
   std::unique_ptr<Optimizer> m_optimizer;
   LrSchedule m_schedule;
+  std::vector<std::optional<LrSchedule>> m_group_schedules;
   std::unique_ptr<Ema> m_ema;
   TrainOptions m_options;
   TrainState m_state;

@@ -6,6 +6,7 @@
 #include "core/base/parallel.h"
 #include "core/scene/load.h"
 #include "scripts/bench/bench_embree.h"
+#include "scripts/bench/bench_gaussians.h"
 #include "scripts/bench/bench_hashgrid.h"
 #include "scripts/bench/bench_training.h"
 #include "scripts/bench/bench_pathtracer.h"
@@ -84,18 +85,29 @@ int bench_training(const Args& args) {
   return run_training_bench(o);
 }
 
+int bench_gaussians(const Args& args) {
+  GaussiansBenchOptions o;
+  const bool quick = args.flag("quick");
+  if (quick) o.counts = {20000};
+  o.size = parse_int_option(args, "size", o.size, 16, 4096);
+  o.repetitions = parse_int_option(args, "repetitions", quick ? 2 : o.repetitions, 1, 1000);
+  args.check_options_used();
+  return run_gaussians_bench(o);
+}
+
 int run_bench(const Args& args) {
   if (args.positionals.size() != 1 || !args.overrides.empty())
     throw ConfigError(
         {"command line"}, "",
-        "usage: nrlab bench embree|pathtracer|hashgrid|training [options] (see nrlab bench --help)");
+        "usage: nrlab bench embree|pathtracer|hashgrid|training|gaussians [options] (see nrlab bench --help)");
   const std::string& name = args.positionals[0];
   if (name == "embree") return bench_embree(args);
   if (name == "pathtracer") return bench_pathtracer(args);
   if (name == "hashgrid") return bench_hashgrid(args);
   if (name == "training") return bench_training(args);
+  if (name == "gaussians") return bench_gaussians(args);
   throw ConfigError({"command line"}, "",
-                    format("unknown benchmark '{}'; known: embree, hashgrid, pathtracer, training", name));
+                    format("unknown benchmark '{}'; known: embree, gaussians, hashgrid, pathtracer, training", name));
 }
 
 }  // namespace
@@ -103,7 +115,7 @@ int run_bench(const Args& args) {
 void register_bench_command(CommandRegistry& r) {
   r.add("bench", "run a benchmark", [] {
     Command c;
-    c.summary = "run a benchmark and print its figures (embree, pathtracer, hashgrid, training)";
+    c.summary = "run a benchmark and print its figures (embree, pathtracer, hashgrid, training, gaussians)";
     c.usage =
         "Usage: nrlab bench embree [--quick] [--size N] [--repetitions N] [--triangles N] "
         "[--threads N]\n"
@@ -111,7 +123,8 @@ void register_bench_command(CommandRegistry& r) {
         "N] [--repetitions N]\n"
         "                              [--scene SPEC] [--embree-pathtracer BIN]\n"
         "       nrlab bench hashgrid [--quick] [--batch N] [--reference-batch N] [--repetitions N]\n"
-        "       nrlab bench training [--quick] [--batch N] [--width N] [--config FILE] [--no-image-fit]\n\n"
+        "       nrlab bench training [--quick] [--batch N] [--width N] [--config FILE] [--no-image-fit]\n"
+        "       nrlab bench gaussians [--quick] [--size N] [--repetitions N]\n\n"
         "embree: ray throughput (Mrays/s) of primary (coherent) and incoherent (cosine bounce)\n"
         "rays through the single-ray and batched APIs, default and robust mode, with 1 and 2\n"
         "threads, on the Cornell box and on a procedural scene of at least --triangles\n"
@@ -144,7 +157,12 @@ void register_bench_command(CommandRegistry& r) {
         "float64; then image_fit\n"
         "(--config, default configs/methods/image_fit.yaml: 1024 x 1024 pattern with fine\n"
         "detail) on 2 threads: PSNR and SSIM after 30, 60 and 120 s of training (--quick: 5,\n"
-        "10, 20 s).\n";
+        "10, 20 s).\n\n"
+        "gaussians: the Gaussian-splatting rasterizer at --size (200) squared with 50k and 200k\n"
+        "Gaussians, forward, forward + backward and a whole test view (SH colours + forward),\n"
+        "ms per view with 1 and 2 threads and the 2-thread scaling; then the fused path against\n"
+        "the plain-LibTorch reference on 2000 Gaussians at 64 x 64 (the reference holds every\n"
+        "pixel x Gaussian pair). --quick: 20k Gaussians, 2 repetitions.\n";
     c.value_options = {"size",           "repetitions", "triangles",         "spp",
                        "max-depth",      "scene",       "embree-pathtracer", "batch",
                        "reference-batch", "config",      "width"};

@@ -60,6 +60,10 @@ const std::vector<LossCase>& loss_cases() {
       {"relative_l2", "{type: relative_l2, epsilon: 0.01}", relative_gradient},
       {"relative_l2_luminance", "{type: relative_l2_luminance, epsilon: 0.01}", luminance_gradient},
       {"ssim", "{type: ssim, window: 11, sigma: 1.5, k1: 0.01, k2: 0.03, dynamic_range: 1}", {}},
+      {"sum", "{type: sum, terms: [{type: l1, weight: 0.8}, {type: l2, weight: 0.2}]}",
+       [](const torch::Tensor& p, const torch::Tensor& t) {
+         return (0.8 * (p - t).sign() + 0.2 * 2 * (p - t)) / double(p.numel());
+       }},
   };
   return cases;
 }
@@ -105,7 +109,8 @@ TEST(Losses, FiniteWithTheExpectedGradientsOnHardInputs) {
       // An error of 1e30 squared is not a float32: l2's value overflows, and so does the
       // relative losses' when the target is huge (their denominator is the prediction's).
       // The gradients never do.
-      const bool overflow = (c.type == "l2" && in.name.find("huge") == 0) ||
+      // (The sum case has an l2 term.)
+      const bool overflow = ((c.type == "l2" || c.type == "sum") && in.name.find("huge") == 0) ||
                             (c.type.rfind("relative", 0) == 0 && in.name == "huge target (1e30)");
       EXPECT_EQ(std::isfinite(value.item<float>()), !overflow) << value.item<float>();
       EXPECT_GE(value.item<float>(), 0.0f);

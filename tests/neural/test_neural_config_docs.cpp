@@ -49,7 +49,9 @@ TEST(NeuralConfigDocs, EveryKeyTheCodeReadsIsDocumented) {
                      3, 1);
   // 3. Losses: defaults of every type.
   for (const auto& name : neural::losses().names())
-    neural::create_loss(Config::parse("{type: " + name + "}", "<docs test>", "loss"));
+    if (name != "sum") neural::create_loss(Config::parse("{type: " + name + "}", "<docs test>", "loss"));
+  neural::create_loss(Config::parse("{type: sum, terms: [{type: l1, weight: 0.5}, {type: l2}]}",
+                                    "<docs test>", "loss"));
 
   // 4. Train configs: every method config, shrunk so that setting it up is quick, and every
   // optimizer and schedule with its defaults.
@@ -66,6 +68,10 @@ TEST(NeuralConfigDocs, EveryKeyTheCodeReadsIsDocumented) {
       cfg.apply_overrides({"data.dataset=\"\"",
                            "data.path=" + (testing::source_dir() / "datasets/fixtures/tiny_object").string(),
                            "model.encoding.log2_hashmap_size=10", "occupancy.resolution=16"});
+    if (method == std::optional<std::string>("gaussians"))
+      cfg.apply_overrides({"data.dataset=\"\"",
+                           "data.path=" + (testing::source_dir() / "datasets/fixtures/tiny_object").string(),
+                           "init.random_count=100"});
     neural::Trainer trainer(cfg, neural::create_method(cfg), 0);
     cfg.get<int>("threads", 0);  // read by the train job, as are the two below
     cfg.get<uint64_t>("seed", 0);

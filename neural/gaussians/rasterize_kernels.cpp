@@ -224,12 +224,30 @@ void project_and_bin(const GaussianArrays<T>& g, const SplatCamera& cam, const R
           out.tile_entries[cursor[int64_t(ty) * out.tiles_x + tx]++] = static_cast<int32_t>(e++);
     }
   }
+  // Keys (depth bits, entry): depths are >= near > 0, so their float bits order as integers;
+  // entries of a tile were numbered in Gaussian order, so equal depths keep the index order.
   parallel_for(n_tiles, 4, [&](int64_t begin, int64_t end, int) {
-    for (int64_t t = begin; t < end; ++t)
-      std::stable_sort(out.tile_entries.begin() + out.tile_offset[t],
-                       out.tile_entries.begin() + out.tile_offset[t + 1], [&](int32_t x, int32_t y) {
-                         return out.depth[out.entry_gaussian[x]] < out.depth[out.entry_gaussian[y]];
-                       });
+    std::vector<uint64_t> keys;
+    for (int64_t t = begin; t < end; ++t) {
+      const int64_t lo = out.tile_offset[t], hi = out.tile_offset[t + 1];
+      if constexpr (std::is_same_v<T, double>) {
+        // The gradient-check path sorts by the full double depth.
+        std::sort(out.tile_entries.begin() + lo, out.tile_entries.begin() + hi, [&](int32_t x, int32_t y) {
+          const T dx = out.depth[out.entry_gaussian[x]], dy = out.depth[out.entry_gaussian[y]];
+          return dx < dy || (dx == dy && x < y);
+        });
+        continue;
+      }
+      keys.resize(static_cast<size_t>(hi - lo));
+      for (int64_t k = lo; k < hi; ++k) {
+        const int32_t e = out.tile_entries[k];
+        const auto depth = std::bit_cast<uint32_t>(static_cast<float>(out.depth[out.entry_gaussian[e]]));
+        keys[static_cast<size_t>(k - lo)] = (uint64_t(depth) << 32) | static_cast<uint32_t>(e);
+      }
+      std::sort(keys.begin(), keys.end());
+      for (int64_t k = lo; k < hi; ++k)
+        out.tile_entries[k] = static_cast<int32_t>(keys[static_cast<size_t>(k - lo)] & 0xffffffffu);
+    }
   });
 }
 

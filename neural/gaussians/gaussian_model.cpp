@@ -16,7 +16,7 @@ namespace {
 
 constexpr int kRestCoefficients = kGaussianShCoefficients - 1;
 
-torch::Tensor logit(double p) { return torch::full({}, std::log(p / (1 - p))); }
+double logit(double p) { return std::log(p / (1 - p)); }
 
 }  // namespace
 
@@ -34,7 +34,7 @@ GaussianModel::GaussianModel(const InitialPoints& points, double initial_opacity
   torch::Tensor quats = torch::zeros({n, 4});
   quats.select(1, 0).fill_(1);
   register_all(pos.clone(), torch::log(dist).unsqueeze(1).repeat({1, 3}), quats,
-               torch::full({n}, logit(initial_opacity).item<float>()),
+               torch::full({n}, static_cast<float>(logit(initial_opacity))),
                ((points.colors.to(torch::kFloat32) - 0.5) / kShY00).unsqueeze(1).contiguous(),
                torch::zeros({n, kRestCoefficients, 3}));
 }

@@ -1,6 +1,7 @@
 // rasterize(): the fused kernels (rasterize_kernels.h) as a torch::autograd::Function.
 #include "neural/gaussians/rasterize.h"
 
+#include <cmath>
 #include <memory>
 
 #include "core/base/check.h"
@@ -130,11 +131,11 @@ struct RasterizeFunction : public torch::autograd::Function<RasterizeFunction> {
 
 }  // namespace
 
-SplatOutput rasterize(const torch::Tensor& means, const torch::Tensor& log_scales,
-                      const torch::Tensor& quats, const torch::Tensor& opacity_logits,
-                      const torch::Tensor& colors, const torch::Tensor& background,
-                      const SplatCamera& camera, const RasterOptions& options,
-                      const torch::Tensor& mean2d_probe) {
+void check_splat_inputs(const torch::Tensor& means, const torch::Tensor& log_scales,
+                        const torch::Tensor& quats, const torch::Tensor& opacity_logits,
+                        const torch::Tensor& colors, const torch::Tensor& background,
+                        const SplatCamera& camera, const RasterOptions& options,
+                        const torch::Tensor& mean2d_probe, const char* who) {
   NR_CHECK_SHAPE(means, -1, 3);
   const int64_t n = means.size(0);
   NR_CHECK_SHAPE(log_scales, n, 3);
@@ -144,25 +145,37 @@ SplatOutput rasterize(const torch::Tensor& means, const torch::Tensor& log_scale
   NR_CHECK_SHAPE(background, 3);
   if (mean2d_probe.defined()) NR_CHECK_SHAPE(mean2d_probe, n, 2);
   const auto dtype = means.scalar_type();
-  NR_CHECK_MSG(dtype == torch::kFloat32 || dtype == torch::kFloat64,
-               "rasterize: float32 or float64 inputs, got {}", c10::toString(dtype));
-  for (const torch::Tensor* t : {&log_scales, &quats, &opacity_logits, &colors, &background})
-    NR_CHECK_MSG(t->scalar_type() == dtype, "rasterize: every input must have the means' dtype");
-  NR_CHECK_MSG(camera.width > 0 && camera.height > 0, "rasterize: empty image {}x{}", camera.width,
-               camera.height);
-  NR_CHECK_MSG(camera.fx > 0 && camera.fy > 0, "rasterize: focal lengths must be > 0");
+  NR_CHECK_MSG(dtype == torch::kFloat32 || dtype == torch::kFloat64, "{}: float32 or float64 inputs, got {}",
+               who, c10::toString(dtype));
+  for (const torch::Tensor* t : {&means, &log_scales, &quats, &opacity_logits, &colors, &background, &mean2d_probe}) {
+    if (!t->defined()) continue;
+    NR_CHECK_MSG(t->scalar_type() == dtype && t->device().is_cpu(),
+                 "{}: every input must be a CPU tensor of the means' dtype ({})", who, c10::toString(dtype));
+  }
+  NR_CHECK_MSG(camera.width > 0 && camera.height > 0, "{}: empty image {}x{}", who, camera.width, camera.height);
+  NR_CHECK_MSG(camera.fx > 0 && camera.fy > 0 && std::isfinite(camera.fx) && std::isfinite(camera.fy),
+               "{}: focal lengths must be finite and > 0 ({})", who, camera.to_string());
   // alpha_max < 1 keeps 1 - alpha, which the backward pass divides by, away from 0.
   NR_CHECK_MSG(options.alpha_max > 0 && options.alpha_max < 1 && options.alpha_min >= 0 &&
                    options.min_transmittance >= 0 && options.min_transmittance < 1 && options.near > 0,
-               "rasterize: options out of range (alpha_max {} in (0, 1), alpha_min {} >= 0, "
+               "{}: options out of range (alpha_max {} in (0, 1), alpha_min {} >= 0, "
                "min_transmittance {} in [0, 1), near {} > 0)",
-               options.alpha_max, options.alpha_min, options.min_transmittance, options.near);
+               who, options.alpha_max, options.alpha_min, options.min_transmittance, options.near);
+}
+
+SplatOutput rasterize(const torch::Tensor& means, const torch::Tensor& log_scales,
+                      const torch::Tensor& quats, const torch::Tensor& opacity_logits,
+                      const torch::Tensor& colors, const torch::Tensor& background,
+                      const SplatCamera& camera, const RasterOptions& options,
+                      const torch::Tensor& mean2d_probe) {
+  check_splat_inputs(means, log_scales, quats, opacity_logits, colors, background, camera, options,
+                     mean2d_probe, "rasterize");
   auto c = [](const torch::Tensor& t) { return t.contiguous(); };
   SplatOutput out;
   const variable_list r = RasterizeFunction::apply(
       c(means), c(log_scales), c(quats), c(opacity_logits), c(colors),
       // Autograd functions take no undefined tensors: no probe is an empty one.
-      mean2d_probe.defined() ? c(mean2d_probe.to(dtype)) : torch::empty({0}, means.options()), c(background.detach()),
+      mean2d_probe.defined() ? c(mean2d_probe) : torch::empty({0}, means.options()), c(background.detach()),
       camera, options, &out);
   out.image = r[0];
   out.alpha = r[1];

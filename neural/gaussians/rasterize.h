@@ -63,6 +63,14 @@ SplatOutput rasterize_reference(const torch::Tensor& means, const torch::Tensor&
                                 const SplatCamera& camera, const RasterOptions& options = {},
                                 const torch::Tensor& mean2d_probe = {});
 
+/// The checks both rasterizers make (shapes, one float dtype, CPU, a usable camera, options in
+/// range): InternalError naming `who` otherwise.
+void check_splat_inputs(const torch::Tensor& means, const torch::Tensor& log_scales,
+                        const torch::Tensor& quats, const torch::Tensor& opacity_logits,
+                        const torch::Tensor& colors, const torch::Tensor& background,
+                        const SplatCamera& camera, const RasterOptions& options,
+                        const torch::Tensor& mean2d_probe, const char* who);
+
 /// Rotation matrices [N, 3, 3] of quaternions [N, 4] (w, x, y, z; any non-zero norm, also
 /// one whose square underflows), differentiable (LibTorch ops).
 torch::Tensor quaternion_rotations(const torch::Tensor& quats);

@@ -133,36 +133,6 @@ Projection project(const torch::Tensor& means, const torch::Tensor& log_scales,
   return out;
 }
 
-/// Checks the inputs of rasterize_reference (shapes, one float dtype, CPU).
-void check_inputs(const torch::Tensor& means, const torch::Tensor& log_scales,
-                  const torch::Tensor& quats, const torch::Tensor& opacity_logits,
-                  const torch::Tensor& colors, const torch::Tensor& background,
-                  const SplatCamera& camera, const torch::Tensor& mean2d_probe) {
-  const int64_t n = means.size(0);
-  NR_CHECK_SHAPE(means, n, 3);
-  NR_CHECK_SHAPE(log_scales, n, 3);
-  NR_CHECK_SHAPE(quats, n, 4);
-  NR_CHECK_SHAPE(opacity_logits, n);
-  NR_CHECK_SHAPE(colors, n, 3);
-  NR_CHECK_SHAPE(background, 3);
-  if (mean2d_probe.defined()) NR_CHECK_SHAPE(mean2d_probe, n, 2);
-  const auto type = means.scalar_type();
-  NR_CHECK_MSG(type == torch::kFloat32 || type == torch::kFloat64,
-               "rasterize_reference: float32 or float64 inputs, not {}", c10::toString(type));
-  for (const torch::Tensor* t :
-       {&log_scales, &quats, &opacity_logits, &colors, &background, &mean2d_probe}) {
-    if (!t->defined()) continue;
-    NR_CHECK_MSG(t->scalar_type() == type && t->device().is_cpu(),
-                 "rasterize_reference: every input must be a CPU {} tensor", c10::toString(type));
-  }
-  NR_CHECK_MSG(means.device().is_cpu(), "rasterize_reference: CPU tensors only");
-  NR_CHECK(camera.width, >, 0);
-  NR_CHECK(camera.height, >, 0);
-  NR_CHECK_MSG(std::isfinite(camera.fx) && std::isfinite(camera.fy) && camera.fx != 0 &&
-                   camera.fy != 0,
-               "rasterize_reference: bad focal lengths ({})", camera.to_string());
-}
-
 }  // namespace
 
 SplatOutput rasterize_reference(const torch::Tensor& means, const torch::Tensor& log_scales,
@@ -170,8 +140,8 @@ SplatOutput rasterize_reference(const torch::Tensor& means, const torch::Tensor&
                                 const torch::Tensor& colors, const torch::Tensor& background,
                                 const SplatCamera& camera, const RasterOptions& options,
                                 const torch::Tensor& mean2d_probe) {
-  check_inputs(means, log_scales, quats, opacity_logits, colors, background, camera,
-               mean2d_probe);
+  check_splat_inputs(means, log_scales, quats, opacity_logits, colors, background, camera, options,
+                     mean2d_probe, "rasterize_reference");
   const Projection proj = project(means, log_scales, quats, camera, options, mean2d_probe);
   const int64_t h = camera.height, w = camera.width;
 

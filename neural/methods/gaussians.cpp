@@ -145,11 +145,10 @@ InitialPoints initial_points(const GaussiansOptions& o, const datasets::MultiVie
       }
       if (!has_colour) continue;
       const std::vector<float>& c = ply.column(channels[a]);
-      // uchar colours are 0..255; float ones 0..1.
-      const float scale = ply.types[static_cast<size_t>(ply.index(channels[a]))].find("char") != std::string::npos ||
-                                  ply.types[static_cast<size_t>(ply.index(channels[a]))] == "uint8"
-                              ? 1.f / 255.f
-                              : 1.f;
+      // Integer colours (uchar, usually) are 0..255; float ones 0..1.
+      const std::string& type = ply.types[static_cast<size_t>(ply.index(channels[a]))];
+      const bool is_float = type == "float" || type == "float32" || type == "double" || type == "float64";
+      const float scale = is_float ? 1.f : 1.f / 255.f;
       for (int64_t i = 0; i < ply.count; ++i) p.colors[i][a] = std::clamp(c[static_cast<size_t>(i)] * scale, 0.f, 1.f);
     }
     log_info("gaussians: {} initial points from {}", ply.count, file.string());
